@@ -1,0 +1,325 @@
+"""Explicit dynamic-relaxation kernels: kinetic damping, viscous damping, FIRE 2.0.
+
+Pseudo-dynamics  M a = f(x) with fictitious masses from a Gershgorin bound of the tangent,
+  m_i = safety * dt^2/4 * max_c sum_j |K_(i,c) j|,
+so that dt * omega_max <= 2/sqrt(safety) and the central-difference step is stable at dt = 1.
+
+One thread per node (threads < n_nodes) and per frame (the rest). Per-copy reductions
+(kinetic energy, residual, Rayleigh quotients, power) go to ring slots ``[4, n_copies]``:
+iteration ``slot`` writes slot, reads the two completed slots before it and clears the next, so a
+whole iteration is one launch and needs no host synchronization. Decisions that need a completed
+reduction (a kinetic-energy peak, the damping coefficient) lag by one iteration.
+
+Residual: max over free nodes of |f|/F_s and over free frames of |tau|/(F_s L_s) (dimensionless).
+Forces f, tau are consumed: after use each is reset to the state-independent part f_const.
+"""
+
+import functools
+from types import SimpleNamespace
+
+import warp as wp
+
+from .precision import module_name, types
+from .rotations import rotations
+
+
+@functools.cache
+def relaxation(dtype) -> SimpleNamespace:
+    t = types(dtype)
+    vec3, quat = t.vec3, t.quat
+    spin = rotations(dtype).spin
+    kernel = wp.kernel(enable_backward=False, module=module_name(__name__, dtype))
+
+    @wp.struct
+    class Dofs:
+        """Per-DOF data of the relaxation; masses in nN/nm (nodes) and aJ (frames) per unit dt^2."""
+        n_nodes: int
+        n_copies: int
+        node_free: wp.array(dtype=wp.int32)
+        node_copy: wp.array(dtype=wp.int32)
+        node_mass: wp.array(dtype=dtype)
+        frame_free: wp.array(dtype=wp.int32)
+        frame_copy: wp.array(dtype=wp.int32)
+        frame_mass: wp.array(dtype=dtype)
+        inv_force_scale: dtype
+        inv_moment_scale: dtype
+
+    @wp.struct
+    class Slots:
+        ke: wp.array2d(dtype=dtype)  # kinetic energy per slot and copy
+        res: wp.array2d(dtype=dtype)  # residual measure per slot and copy
+        aux0: wp.array2d(dtype=dtype)  # method-specific sums (Rayleigh numerator, power P)
+        aux1: wp.array2d(dtype=dtype)  # (Rayleigh denominator, |F|^2/m)
+        aux2: wp.array2d(dtype=dtype)  # (unused, m|v|^2)
+        flag: wp.array2d(dtype=wp.int32)  # kinetic reset happened in this slot
+        unconverged: wp.array(dtype=wp.int32)  # copies above tolerance, counted one iteration late
+        bad: wp.array(dtype=wp.int32)  # per copy: a non-finite force was met
+        bad_any: wp.array(dtype=wp.int32)
+
+    @wp.func
+    def clear_next(d: Dofs, s: Slots, tid: int, slot: int, tol: dtype):
+        nxt = (slot + 1) % 4
+        prev = (slot + 3) % 4
+        if tid < d.n_copies:
+            s.ke[nxt, tid] = dtype(0.0)
+            s.res[nxt, tid] = dtype(0.0)
+            s.aux0[nxt, tid] = dtype(0.0)
+            s.aux1[nxt, tid] = dtype(0.0)
+            s.aux2[nxt, tid] = dtype(0.0)
+            s.flag[nxt, tid] = 0
+            if s.res[prev, tid] > tol:
+                wp.atomic_add(s.unconverged, slot, 1)
+        if tid == 0:
+            s.unconverged[nxt] = 0
+
+    @wp.func
+    def measure(s: Slots, slot: int, b: int, g: vec3, inv_scale: dtype):
+        r = wp.length(g) * inv_scale
+        if not wp.isfinite(r):
+            s.bad[b] = 1
+            s.bad_any[0] = 1
+        wp.atomic_max(s.res, slot, b, r)
+
+    @kernel
+    def kinetic_step(d: Dofs, s: Slots, slot: int, tol: dtype, dt: dtype,
+                     x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), f: wp.array(dtype=vec3),
+                     f_const: wp.array(dtype=vec3), q: wp.array(dtype=quat), w: wp.array(dtype=vec3),
+                     tau: wp.array(dtype=vec3), tau_const: wp.array(dtype=vec3)):
+        """Central-difference step with kinetic damping: after a KE peak the motion restarts from rest
+        (half first step, as the central-difference start requires)."""
+        tid = wp.tid()
+        clear_next(d, s, tid, slot, tol)
+        prev = (slot + 3) % 4
+        prev2 = (slot + 2) % 4
+        if tid < d.n_nodes:
+            i = tid
+            g = f[i]
+            f[i] = f_const[i]
+            if d.node_free[i] != 0:
+                b = d.node_copy[i]
+                measure(s, slot, b, g, d.inv_force_scale)
+                vi = v[i]
+                h = dt
+                if s.ke[prev, b] < s.ke[prev2, b] and s.flag[prev, b] == 0:
+                    vi = vec3()  # restart from rest: v(1/2) = dt/2 M^-1 g
+                    h = dtype(0.5) * dt
+                    s.flag[slot, b] = 1
+                m = d.node_mass[i]
+                vi = vi + g * (h / m)
+                x[i] = x[i] + vi * dt
+                v[i] = vi
+                wp.atomic_add(s.ke, slot, b, dtype(0.5) * m * wp.dot(vi, vi))
+        else:
+            k = tid - d.n_nodes
+            g = tau[k]
+            tau[k] = tau_const[k]
+            if d.frame_free[k] != 0:
+                b = d.frame_copy[k]
+                measure(s, slot, b, g, d.inv_moment_scale)
+                wk = w[k]
+                h = dt
+                if s.ke[prev, b] < s.ke[prev2, b] and s.flag[prev, b] == 0:
+                    wk = vec3()  # restart from rest: v(1/2) = dt/2 M^-1 g
+                    h = dtype(0.5) * dt
+                    s.flag[slot, b] = 1
+                m = d.frame_mass[k]
+                wk = wk + g * (h / m)
+                q[k] = spin(q[k], wk, dt)
+                w[k] = wk
+                wp.atomic_add(s.ke, slot, b, dtype(0.5) * m * wp.dot(wk, wk))
+
+    @wp.func
+    def viscous_factors(s: Slots, b: int, prev: int, dt: dtype):
+        """Underwood's adaptive damping c = 2 omega_R dt from the Rayleigh quotient of the last step.
+
+        Returns the central-difference factors (2 - c)/(2 + c) and 2 dt/(2 + c)."""
+        den = s.aux1[prev, b]
+        c = dtype(0.0)
+        if den > dtype(0.0):
+            om2 = s.aux0[prev, b] / den
+            if om2 > dtype(0.0):
+                c = wp.min(dtype(2.0) * wp.sqrt(om2) * dt, dtype(1.9))
+        return (dtype(2.0) - c) / (dtype(2.0) + c), dtype(2.0) * dt / (dtype(2.0) + c)
+
+    @kernel
+    def viscous_step(d: Dofs, s: Slots, slot: int, tol: dtype, dt: dtype,
+                     x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), f: wp.array(dtype=vec3),
+                     f_const: wp.array(dtype=vec3), f_prev: wp.array(dtype=vec3),
+                     q: wp.array(dtype=quat), w: wp.array(dtype=vec3), tau: wp.array(dtype=vec3),
+                     tau_const: wp.array(dtype=vec3), tau_prev: wp.array(dtype=vec3)):
+        """Central-difference step with viscous damping tuned to the lowest mode (Rayleigh quotient
+        omega^2 = -dx.df / (dx.M dx) of the previous step)."""
+        tid = wp.tid()
+        clear_next(d, s, tid, slot, tol)
+        prev = (slot + 3) % 4
+        if tid < d.n_nodes:
+            i = tid
+            g = f[i]
+            f[i] = f_const[i]
+            if d.node_free[i] != 0:
+                b = d.node_copy[i]
+                measure(s, slot, b, g, d.inv_force_scale)
+                m = d.node_mass[i]
+                vi = v[i]
+                wp.atomic_add(s.aux0, slot, b, -wp.dot(vi, g - f_prev[i]) / dt)
+                wp.atomic_add(s.aux1, slot, b, m * wp.dot(vi, vi))
+                f_prev[i] = g
+                a, c = viscous_factors(s, b, prev, dt)
+                vi = vi * a + g * (c / m)
+                x[i] = x[i] + vi * dt
+                v[i] = vi
+        else:
+            k = tid - d.n_nodes
+            g = tau[k]
+            tau[k] = tau_const[k]
+            if d.frame_free[k] != 0:
+                b = d.frame_copy[k]
+                measure(s, slot, b, g, d.inv_moment_scale)
+                m = d.frame_mass[k]
+                wk = w[k]
+                wp.atomic_add(s.aux0, slot, b, -wp.dot(wk, g - tau_prev[k]) / dt)
+                wp.atomic_add(s.aux1, slot, b, m * wp.dot(wk, wk))
+                tau_prev[k] = g
+                a, c = viscous_factors(s, b, prev, dt)
+                wk = wk * a + g * (c / m)
+                q[k] = spin(q[k], wk, dt)
+                w[k] = wk
+
+    # ---------------------------------------------------------------- FIRE 2.0 (Guenole et al. 2020)
+    @wp.struct
+    class Fire:
+        dt: wp.array(dtype=dtype)  # per copy
+        alpha: wp.array(dtype=dtype)
+        n_pos: wp.array(dtype=wp.int32)
+        uphill: wp.array(dtype=wp.int32)  # this step restarts: x -= dt_old v/2, v = 0
+        dt_old: wp.array(dtype=dtype)
+        mix: wp.array(dtype=dtype)  # alpha |v_new| / |F| in mass-weighted norms
+        it: wp.array(dtype=wp.int32)  # iterations since the solve began
+        dt_max: dtype
+        dt_min: dtype
+        alpha_start: dtype
+        n_delay: int
+
+    @kernel
+    def fire_reduce(d: Dofs, s: Slots, slot: int, tol: dtype,
+                    v: wp.array(dtype=vec3), f: wp.array(dtype=vec3),
+                    w: wp.array(dtype=vec3), tau: wp.array(dtype=vec3)):
+        """Per copy: P = F.v, |F|^2/m, m|v|^2 (mass-weighted norms) and the residual."""
+        tid = wp.tid()
+        clear_next(d, s, tid, slot, tol)
+        if tid < d.n_nodes:
+            if d.node_free[tid] != 0:
+                b = d.node_copy[tid]
+                g = f[tid]
+                measure(s, slot, b, g, d.inv_force_scale)
+                m = d.node_mass[tid]
+                wp.atomic_add(s.aux0, slot, b, wp.dot(g, v[tid]))
+                wp.atomic_add(s.aux1, slot, b, wp.dot(g, g) / m)
+                wp.atomic_add(s.aux2, slot, b, m * wp.dot(v[tid], v[tid]))
+        else:
+            k = tid - d.n_nodes
+            if d.frame_free[k] != 0:
+                b = d.frame_copy[k]
+                g = tau[k]
+                measure(s, slot, b, g, d.inv_moment_scale)
+                m = d.frame_mass[k]
+                wp.atomic_add(s.aux0, slot, b, wp.dot(g, w[k]))
+                wp.atomic_add(s.aux1, slot, b, wp.dot(g, g) / m)
+                wp.atomic_add(s.aux2, slot, b, m * wp.dot(w[k], w[k]))
+
+    @kernel
+    def fire_control(s: Slots, fs: Fire, slot: int):
+        """FIRE 2.0 step-size and mixing control, one thread per copy."""
+        b = wp.tid()
+        P = s.aux0[slot, b]
+        F2 = s.aux1[slot, b]
+        v2 = s.aux2[slot, b]
+        dt = fs.dt[b]
+        fs.dt_old[b] = dt
+        fs.uphill[b] = 0
+        if P > dtype(0.0):
+            fs.n_pos[b] = fs.n_pos[b] + 1
+            if fs.n_pos[b] > fs.n_delay:
+                dt = wp.min(dt * dtype(1.1), fs.dt_max)
+                fs.alpha[b] = fs.alpha[b] * dtype(0.99)
+        else:
+            fs.n_pos[b] = 0
+            if fs.it[b] >= fs.n_delay:
+                dt = wp.max(dt * dtype(0.5), fs.dt_min)
+                fs.alpha[b] = fs.alpha_start
+            fs.uphill[b] = 1
+            P = dtype(0.0)
+            v2 = dtype(0.0)
+        fs.dt[b] = dt
+        fs.it[b] = fs.it[b] + 1
+        # mass-weighted |v + dt F/m|^2 after the semi-implicit Euler velocity update
+        vn2 = v2 + dtype(2.0) * dt * P + dt * dt * F2
+        mix = dtype(0.0)
+        if F2 > dtype(0.0):
+            mix = fs.alpha[b] * wp.sqrt(wp.max(vn2, dtype(0.0)) / F2)
+        fs.mix[b] = mix
+
+    @kernel
+    def fire_update(d: Dofs, fs: Fire, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
+                    f: wp.array(dtype=vec3), f_const: wp.array(dtype=vec3), q: wp.array(dtype=quat),
+                    w: wp.array(dtype=vec3), tau: wp.array(dtype=vec3), tau_const: wp.array(dtype=vec3)):
+        """v += dt F/m; v = (1 - alpha) v + alpha |v| F/|F|; x += dt v (uphill: back up dt_old v/2, v = 0)."""
+        tid = wp.tid()
+        if tid < d.n_nodes:
+            g = f[tid]
+            f[tid] = f_const[tid]
+            if d.node_free[tid] != 0:
+                b = d.node_copy[tid]
+                dt = fs.dt[b]
+                vi = v[tid]
+                if fs.uphill[b] != 0:
+                    x[tid] = x[tid] - vi * (dtype(0.5) * fs.dt_old[b])
+                    vi = vec3()
+                m = d.node_mass[tid]
+                a = fs.alpha[b]
+                vi = (vi + g * (dt / m)) * (dtype(1.0) - a) + g * (fs.mix[b] / m)
+                x[tid] = x[tid] + vi * dt
+                v[tid] = vi
+        else:
+            k = tid - d.n_nodes
+            g = tau[k]
+            tau[k] = tau_const[k]
+            if d.frame_free[k] != 0:
+                b = d.frame_copy[k]
+                dt = fs.dt[b]
+                wk = w[k]
+                if fs.uphill[b] != 0:
+                    q[k] = spin(q[k], wk, -dtype(0.5) * fs.dt_old[b])
+                    wk = vec3()
+                m = d.frame_mass[k]
+                a = fs.alpha[b]
+                wk = (wk + g * (dt / m)) * (dtype(1.0) - a) + g * (fs.mix[b] / m)
+                q[k] = spin(q[k], wk, dt)
+                w[k] = wk
+
+    @kernel
+    def control(s: Slots, last_slot: int, n_body: int, max_iter: int,
+                it: wp.array(dtype=wp.int32), cond: wp.array(dtype=wp.int32)):
+        """Loop condition of the captured relaxation loop (one thread)."""
+        n = it[0] + n_body
+        it[0] = n
+        if s.bad_any[0] != 0 or s.unconverged[last_slot] == 0 or n >= max_iter:
+            cond[0] = 0
+
+    @kernel
+    def masses_from_rows(node_rows: wp.array(dtype=vec3), frame_rows: wp.array(dtype=vec3),
+                         n_nodes: int, factor: dtype, floor_node: dtype, floor_frame: dtype,
+                         node_mass: wp.array(dtype=dtype), frame_mass: wp.array(dtype=dtype)):
+        """m = factor * max_c rowsum_c (factor = safety dt^2/4), floored to keep m > 0."""
+        tid = wp.tid()
+        if tid < n_nodes:
+            r = node_rows[tid]
+            node_mass[tid] = wp.max(factor * wp.max(r[0], wp.max(r[1], r[2])), floor_node)
+        else:
+            k = tid - n_nodes
+            r = frame_rows[k]
+            frame_mass[k] = wp.max(factor * wp.max(r[0], wp.max(r[1], r[2])), floor_frame)
+
+    return SimpleNamespace(Dofs=Dofs, Slots=Slots, Fire=Fire, kinetic_step=kinetic_step,
+                           viscous_step=viscous_step, fire_reduce=fire_reduce, fire_control=fire_control,
+                           fire_update=fire_update, control=control, masses_from_rows=masses_from_rows)

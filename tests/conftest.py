@@ -1,0 +1,10 @@
+import numpy as np
+import pytest
+import warp as wp
+
+wp.config.quiet = True
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)

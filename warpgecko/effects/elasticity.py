@@ -1,0 +1,30 @@
+"""Elasticity of the rod network: stretch-shear of every edge, bend-twist of every hinge
+(``warpgecko.kernels.rod``), added by one fused launch."""
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from ..kernels.rod import rod
+from .base import Effect, Stencil
+
+
+class Elasticity(Effect):
+    """Discrete Simo-Reissner rod energy of the whole model (aJ); forces in nN, torques in aJ."""
+
+    def __init__(self, model):
+        super().__init__(model)
+        self._rod = rod(model.dtype)
+        p = model.rod_params
+        self._stencils = [
+            Stencil(model, "edge", self._rod.stretch_shear, p, np.arange(model.n_edges)),
+            Stencil(model, "hinge", self._rod.bend_twist, p, np.arange(model.n_hinges)),
+        ]
+
+    def stencils(self) -> list[Stencil]:
+        return self._stencils
+
+    def apply(self, state, control, f, tau) -> None:
+        m = self.model
+        wp.launch(self._rod.rod_forces, dim=m.n_edges + m.n_hinges, device=m.device,
+                  inputs=[m.topology, m.rod_params, m.n_edges, state.x, state.q, f, tau])

@@ -1,0 +1,64 @@
+"""Applied loads: dead point forces and moments (scaled by the control's load factor) and viscous
+drag for pseudo-dynamics."""
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from ..kernels.loads import drag, scaled_load
+from ..validation import finite, positive
+from .base import Effect
+
+
+class _Scaled(Effect):
+    """value[s] * load_factor[copy] added to the ``target`` items (state-independent)."""
+
+    constant = True
+    target = "node"
+
+    def __init__(self, model, items, values):
+        super().__init__(model)
+        n_items = model.n_nodes if self.target == "node" else model.n_frames
+        idx = np.atleast_1d(np.asarray(items, dtype=np.int64))
+        if idx.size == 0 or idx.min() < 0 or idx.max() >= n_items:
+            raise ValueError(f"{type(self).__name__} {self.target}s must lie in 0..{n_items - 1}; got {items!r}")
+        vals = np.broadcast_to(finite(f"{type(self).__name__} value", values), (idx.size, 3))
+        t, dev = model.types, model.device
+        self.items = wp.array(idx.astype(np.int32), dtype=wp.int32, device=dev)
+        self.values = wp.array(vals.astype(t.np), dtype=t.vec3, device=dev)
+        self.copy = wp.array(model.host[f"{self.target}_copy"][idx], dtype=wp.int32, device=dev)
+        self._k = scaled_load(model.dtype)
+
+    def apply(self, state, control, f, tau) -> None:
+        wp.launch(self._k, dim=len(self.items), device=self.model.device,
+                  inputs=[self.items, self.values, self.copy, control.load_factor, f if self.target == "node" else tau])
+
+
+class PointLoad(_Scaled):
+    """Dead forces (nN) on nodes, times the control's per-copy load factor."""
+
+    target = "node"
+
+
+class PointMoment(_Scaled):
+    """Dead moments (aJ, spatial components) on frames, times the control's per-copy load factor."""
+
+    target = "frame"
+
+
+class ViscousDrag(Effect):
+    """f = -c v on nodes (c in nN per unit pseudo-velocity): dissipation for pseudo-dynamics only;
+    it vanishes at rest, so it is not part of the static equations."""
+
+    static = False
+
+    def __init__(self, model, coefficient, nodes=None):
+        super().__init__(model)
+        idx = np.arange(model.n_nodes) if nodes is None else np.asarray(nodes, dtype=np.int64)
+        c = np.broadcast_to(positive("drag coefficient c", coefficient), idx.shape)
+        self.items = wp.array(idx.astype(np.int32), dtype=wp.int32, device=model.device)
+        self.coeff = wp.array(c.astype(model.types.np), dtype=model.dtype, device=model.device)
+        self._k = drag(model.dtype)
+
+    def apply(self, state, control, f, tau) -> None:
+        wp.launch(self._k, dim=len(self.items), inputs=[self.items, self.coeff, state.v, f], device=self.model.device)

@@ -1,0 +1,127 @@
+"""The Model: static device arrays of a batch of rod networks.
+
+A batch of B copies is stored as one network of B disconnected components: every per-item array
+is flat over the batch (copy c's items follow copy c-1's) and ``*_copy`` arrays name each item's
+copy, so kernels never see the batch except in per-copy reductions. Copies may differ in any
+parameter (give a list of networks) or be identical (one network and ``copies=B``).
+"""
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from .device import resolve_device
+from .kernels.precision import resolve_dtype, types
+from .kernels.rod import rod
+from .kernels.topology import Topology
+from .network import RodNetwork
+from .state import Control, State
+from .validation import positive_int
+
+#: which item count offsets each index array when copies are concatenated
+_INDEX_OF = {"edge_i": "node", "edge_j": "node", "edge_frame": "frame", "hinge_a": "frame", "hinge_b": "frame",
+             "frame_edge": "edge"}
+_ITEM_OF = {"node": "node_X0", "edge": "edge_L0", "frame": "frame_q0", "hinge": "hinge_ell"}
+
+
+class Model:
+    """Static arrays of ``copies`` rod networks on one device, in one precision.
+
+    Attributes (host numpy copies in ``host``; device arrays as attributes of the same name):
+    node_X0 (nm), edge_i/j/frame, edge_L0 (nm), edge_gamma0 (-), edge_Cs (nN), frame_q0,
+    hinge_a/b, hinge_ell (nm), hinge_phi0 (rad), hinge_Cb (nN nm^2), and ``*_copy``.
+    """
+
+    def __init__(self, networks: RodNetwork | list[RodNetwork], copies: int = 1, dtype="float64", device=None):
+        if isinstance(networks, RodNetwork):
+            nets = [networks] * positive_int("copies", copies)
+        else:
+            nets = list(networks)
+            if not nets or not all(isinstance(n, RodNetwork) for n in nets):
+                raise ValueError("networks must be a RodNetwork or a non-empty list of RodNetwork")
+        self.device = resolve_device(device)
+        self.dtype = resolve_dtype(dtype)
+        self.types = types(self.dtype)
+        self.n_copies = len(nets)
+        cache: dict[int, dict] = {}
+        parts = [cache.setdefault(id(n), n.arrays()) for n in nets]
+        self.host = self._concatenate(parts)
+        h = self.host
+        self.n_nodes, self.n_edges = len(h["node_X0"]), len(h["edge_L0"])
+        self.n_frames, self.n_hinges = len(h["frame_q0"]), len(h["hinge_ell"])
+        self._upload()
+
+    # ------------------------------------------------------------------ building
+    @staticmethod
+    def _concatenate(parts: list[dict]) -> dict[str, np.ndarray]:
+        if len(parts) == 1:
+            out = {k: v.copy() for k, v in parts[0].items()}
+            for item, key in _ITEM_OF.items():
+                out[f"{item}_copy"] = np.zeros(len(out[key]), dtype=np.int32)
+            return out
+        counts = {item: np.array([len(p[key]) for p in parts]) for item, key in _ITEM_OF.items()}
+        starts = {item: np.concatenate([[0], np.cumsum(c)[:-1]]) for item, c in counts.items()}
+        out = {}
+        for k in parts[0]:
+            if k in _INDEX_OF:
+                off = starts[_INDEX_OF[k]]
+                out[k] = np.concatenate([np.where(p[k] >= 0, p[k] + o, -1) for p, o in zip(parts, off)]).astype(np.int32)
+            else:
+                out[k] = np.concatenate([p[k] for p in parts])
+        for item, c in counts.items():
+            out[f"{item}_copy"] = np.repeat(np.arange(len(parts), dtype=np.int32), c)
+        return out
+
+    def _upload(self):
+        t, dev, h = self.types, self.device, self.host
+
+        def arr(v, dtype):
+            return wp.array(np.ascontiguousarray(v), dtype=dtype, device=dev)
+
+        for k, v in h.items():
+            if v.dtype.kind in "iu":
+                setattr(self, k, arr(v.astype(np.int32), wp.int32))
+            elif v.ndim == 2 and v.shape[1] == 3:
+                setattr(self, k, arr(v.astype(t.np), t.vec3))
+            elif v.ndim == 2 and v.shape[1] == 4:
+                setattr(self, k, arr(v.astype(t.np), t.quat))
+            else:
+                setattr(self, k, arr(v.astype(t.np), self.dtype))
+        topo = Topology()
+        for k in ("edge_i", "edge_j", "edge_frame", "hinge_a", "hinge_b"):
+            setattr(topo, k, getattr(self, k))
+        self.topology = topo
+        R = rod(self.dtype)
+        p = R.RodParams()
+        for k in ("edge_L0", "edge_gamma0", "edge_Cs", "hinge_ell", "hinge_phi0", "hinge_Cb"):
+            setattr(p, k, getattr(self, k))
+        self.rod_params = p
+
+    # ------------------------------------------------------------------ states
+    def state(self) -> State:
+        """The reference (stress-free) state with zero velocities."""
+        t, dev = self.types, self.device
+        return State(
+            x=wp.clone(self.node_X0),
+            q=wp.clone(self.frame_q0),
+            v=wp.zeros(self.n_nodes, dtype=t.vec3, device=dev),
+            w=wp.zeros(self.n_frames, dtype=t.vec3, device=dev),
+        )
+
+    def control(self) -> Control:
+        """Per-copy loading inputs: clamp displacement (nm) and load factor (-)."""
+        return Control(
+            displacement=wp.zeros(self.n_copies, dtype=self.types.vec3, device=self.device),
+            load_factor=wp.ones(self.n_copies, dtype=self.dtype, device=self.device),
+        )
+
+    def copy_slices(self, item: str) -> list[slice]:
+        """Index ranges of each copy's items ('node', 'edge', 'frame', 'hinge')."""
+        ids = self.host[f"{item}_copy"]
+        bounds = np.searchsorted(ids, np.arange(self.n_copies + 1))
+        return [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+
+    @property
+    def n_dofs(self) -> int:
+        """3 translations per node and 3 rotations (spatial spins) per frame."""
+        return 3 * (self.n_nodes + self.n_frames)

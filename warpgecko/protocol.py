@@ -1,0 +1,99 @@
+"""Loading protocols: sequences of prescribed loads or clamp displacements.
+
+Each step is warm-started from the last equilibrium. A step whose solve fails is retried with the
+increment halved (step cutting, up to ``max_cuts`` times) from the last equilibrium; a step that
+still fails raises ``NotConverged`` -- an unconverged state is never recorded as an equilibrium.
+Every recorded step keeps the solver's statistics and the clamp reactions.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from .solvers.result import NotConverged, SolveResult
+from .validation import finite
+
+
+@dataclass
+class LoadStep:
+    """One converged step: the load parameter, the solve, and the reactions of every clamp
+    (list of (force (n_copies, 3) nN, moment (n_copies, 3) aJ))."""
+
+    value: float
+    result: SolveResult
+    reactions: list = field(default_factory=list)
+
+    @property
+    def state(self):
+        return self.result.state
+
+
+def set_load_factor(control, value: float) -> None:
+    control.set_load_factor(value)
+
+
+def displacement_setter(direction) -> Callable:
+    """A setter that prescribes the clamp displacement u * direction (nm)."""
+    d = finite("direction", direction).reshape(3)
+    return lambda control, u: control.set_displacement(u * d)
+
+
+def follow(solver, state, control, values: Sequence[float], setter: Callable = set_load_factor,
+           max_cuts: int = 6, progress: bool | str = False, start_value: float | None = None,
+           on_step: Callable[[LoadStep], None] | None = None) -> list[LoadStep]:
+    """Solve at each of ``values`` in turn (load factors by default; see ``displacement_setter``).
+
+    ``start_value`` is the parameter of ``state`` (default 0, the unloaded reference); a failed step
+    is cut in halves between the last equilibrium's value and the target."""
+    values = [float(v) for v in finite("values", values).ravel()]
+    scene = solver.scene
+    last_value = 0.0 if start_value is None else float(start_value)
+    last_state = state
+    steps: list[LoadStep] = []
+    bar = tqdm(values, desc=progress if isinstance(progress, str) else "load steps", disable=not progress,
+               leave=False, unit="step")
+    for target in bar:
+        value, cuts = target, 0
+        while True:
+            setter(control, value)
+            res = solver.solve(last_state, control)
+            if res.converged:
+                step = LoadStep(value, res, scene.reactions(res.state, control))
+                steps.append(step)
+                last_state, last_value = res.state, value
+                if on_step:
+                    on_step(step)
+                if value == target:
+                    break
+                value = target
+                continue
+            cuts += 1
+            if cuts > max_cuts:
+                raise NotConverged(f"{res.method} failed at load parameter {value:.6g} after {max_cuts} step cuts "
+                                   f"from {last_value:.6g}: {res.message} (residual {res.max_residual:.3e})")
+            value = 0.5 * (last_value + value)
+        bar.set_postfix(value=f"{target:.4g}", it=res.iterations, res=f"{res.max_residual:.1e}")
+    return steps
+
+
+@dataclass
+class Timer:
+    """Wall-clock seconds of a block: ``with Timer() as t: ...; t.s``."""
+
+    s: float = 0.0
+
+    def __enter__(self):
+        self._t0 = time.perf_counter()
+        return self
+
+    def __exit__(self, *exc):
+        self.s = time.perf_counter() - self._t0
+
+
+def reaction_along(step: LoadStep, direction, clamp: int = 0) -> np.ndarray:
+    """Reaction force of clamp ``clamp`` projected on ``direction``, per copy (nN)."""
+    return step.reactions[clamp][0] @ np.asarray(direction, dtype=float)

@@ -1,0 +1,133 @@
+"""A Scene: a model, the effects acting on it, and the clamps that hold it.
+
+Solvers see a scene through this interface only: ``evaluate_forces`` (all static effects),
+``effects`` with their flags, ``apply_constraints`` and the free-DOF masks, and ``residual``,
+the dimensionless measure every solver converges on:
+
+    r = max( max_free_nodes |f_n| / F_s,  max_free_frames |tau_k| / (F_s L_s) )   per copy,
+
+with F_s = ``force_scale`` (nN) and L_s = ``length_scale`` (nm).
+"""
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from .effects.base import Effect
+from .effects.clamp import Clamp
+from .model import Model
+from .validation import positive
+
+
+class Scene:
+    def __init__(self, model: Model, effects: list[Effect], constraints: list[Clamp], force_scale: float,
+                 length_scale: float, check_rigid_body: bool = True):
+        self.model = model
+        self.effects = list(effects)
+        self.constraints = list(constraints)
+        for e in self.effects + self.constraints:
+            if e.model is not model:
+                raise ValueError(f"{type(e).__name__} was built for another model")
+        self.force_scale = float(positive("force_scale (nN)", force_scale))
+        self.length_scale = float(positive("length_scale (nm)", length_scale))
+        node_free = np.ones(model.n_nodes, dtype=np.int32)
+        frame_free = np.ones(model.n_frames, dtype=np.int32)
+        for c in self.constraints:
+            node_free[c.nodes] = 0
+            frame_free[c.frames] = 0
+        self.node_free, self.frame_free = node_free, frame_free
+        if check_rigid_body:
+            self._check_rigid_body()
+        t, dev = model.types, model.device
+        self._f = wp.zeros(model.n_nodes, dtype=t.vec3, device=dev)
+        self._tau = wp.zeros(model.n_frames, dtype=t.vec3, device=dev)
+
+    # ------------------------------------------------------------------ checks
+    def _check_rigid_body(self):
+        """Each connected component must have its 6 rigid-body modes stopped by the clamps."""
+        m, h = self.model, self.model.host
+        N = m.n_nodes
+        parent = np.arange(N + m.n_frames)
+
+        def find(a):
+            while parent[a] != a:
+                parent[a] = parent[parent[a]]
+                a = parent[a]
+            return a
+
+        pairs = [(h["edge_i"], h["edge_j"]), (h["edge_i"], N + h["edge_frame"]), (N + h["hinge_a"], N + h["hinge_b"])]
+        for a_arr, b_arr in pairs:
+            for a, b in zip(a_arr, b_arr):
+                ra, rb = find(a), find(b)
+                if ra != rb:
+                    parent[ra] = rb
+        roots = np.array([find(a) for a in range(N + m.n_frames)])
+        X = h["node_X0"]
+        for r in np.unique(roots):
+            rows = []
+            for n in np.flatnonzero((roots[:N] == r) & (self.node_free == 0)):
+                modes = np.cross(np.eye(3), X[n]).T  # column k: displacement of the node under rotation e_k
+                for c in range(3):
+                    rows.append(np.concatenate([np.eye(3)[c], modes[c]]))
+            for k in np.flatnonzero((roots[N:] == r) & (self.frame_free == 0)):
+                for c in range(3):
+                    rows.append(np.concatenate([np.zeros(3), np.eye(3)[c]]))
+            if not rows or np.linalg.matrix_rank(np.array(rows), tol=1e-9 * max(1.0, np.abs(X).max())) < 6:
+                nodes = np.flatnonzero(roots[:N] == r)
+                raise ValueError(
+                    f"the rod component with nodes {nodes[0]}..{nodes[-1]} (copy {h['node_copy'][nodes[0]]}) has "
+                    "unconstrained rigid-body motion: clamp at least one node and one frame of it "
+                    "(or three non-collinear nodes)")
+
+    # ------------------------------------------------------------------ evaluation
+    def apply_constraints(self, state, control) -> None:
+        for c in self.constraints:
+            c.apply(state, control)
+
+    def evaluate_forces(self, state, control, f=None, tau=None, static_only: bool = True):
+        """Zero f, tau and add the forces of all (static) effects at ``state``; returns (f, tau)."""
+        f = self._f if f is None else f
+        tau = self._tau if tau is None else tau
+        f.zero_()
+        tau.zero_()
+        for e in self.effects:
+            if e.static or not static_only:
+                e.apply(state, control, f, tau)
+        return f, tau
+
+    def residual(self, f, tau) -> np.ndarray:
+        """The convergence measure r per copy (see module docstring), from force arrays."""
+        m, h = self.model, self.model.host
+        fn = np.linalg.norm(f.numpy().astype(np.float64), axis=1) * self.node_free
+        tn = np.linalg.norm(tau.numpy().astype(np.float64), axis=1) * self.frame_free
+        r = np.zeros(m.n_copies)
+        with np.errstate(invalid="ignore"):  # a NaN force propagates as NaN residual
+            np.maximum.at(r, h["node_copy"], fn / self.force_scale)
+            np.maximum.at(r, h["frame_copy"], tn / (self.force_scale * self.length_scale))
+        return r
+
+    def roundoff_floor(self) -> float:
+        """Estimated residual measure that round-off alone produces at equilibrium: a position
+        error of eps |x| on an edge of length L0 gives a strain eps |x|/L0 and a force
+        eps |x| C_s/L0 (nN); a rotation error eps gives a moment eps C_b/l (aJ)."""
+        h = self.model.host
+        eps = float(np.finfo(self.model.types.np).eps)
+        xmax = max(float(np.abs(h["node_X0"]).max()), self.length_scale)
+        f = float((h["edge_Cs"].max(axis=1) * xmax / h["edge_L0"]).max()) / self.force_scale
+        mom = float((h["hinge_Cb"].max(axis=1) / h["hinge_ell"]).max()) if self.model.n_hinges else 0.0
+        return eps * max(f, mom / (self.force_scale * self.length_scale))
+
+    def energy(self, state, control) -> np.ndarray:
+        """Total energy per copy (aJ) of the effects that have one."""
+        total = np.zeros(self.model.n_copies)
+        for e in self.effects:
+            if e.static:
+                en = e.energy(state, control)
+                if en is not None:
+                    total += en
+        return total
+
+    def reactions(self, state, control):
+        """Reaction (force nN, moment aJ) of each clamp, per copy, at ``state``."""
+        f, tau = self.evaluate_forces(state, control)
+        return [c.reaction(state, f, tau) for c in self.constraints]

@@ -1,0 +1,42 @@
+"""What a solve returns."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class NotConverged(RuntimeError):
+    """Raised where an equilibrium was required and the solver did not reach its tolerance."""
+
+
+@dataclass
+class SolveResult:
+    """Outcome of one static solve.
+
+    converged: every copy reached the tolerance at the returned state (checked there, not lagged).
+    residual: the scene's dimensionless residual per copy at the returned state.
+    history: the largest residual over copies after each Newton iteration or relaxation chunk.
+    state: the final state; an equilibrium only if ``converged``.
+    """
+
+    converged: bool
+    iterations: int
+    residual: np.ndarray
+    method: str
+    message: str = ""
+    history: list[float] = field(default_factory=list)
+    wall_s: float = 0.0
+    state: object = None
+    rates: list[float] = field(default_factory=list)  # Newton: measured orders of convergence
+
+    @property
+    def max_residual(self) -> float:
+        return float(np.max(self.residual)) if np.size(self.residual) else 0.0
+
+    def require(self) -> "SolveResult":
+        """Return self if converged, else raise NotConverged with the message."""
+        if not self.converged:
+            raise NotConverged(f"{self.method} did not converge: {self.message} "
+                               f"(residual {self.max_residual:.3e} after {self.iterations} iterations)")
+        return self
