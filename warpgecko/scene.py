@@ -64,18 +64,23 @@ class Scene:
         roots = np.array([find(a) for a in range(N + m.n_frames)])
         X = h["node_X0"]
         for r in np.unique(roots):
+            comp = np.flatnonzero(roots[:N] == r)
+            fixed = comp[self.node_free[comp] == 0]
+            # positions relative to the component's first fixed node, rotations scaled by its size,
+            # so that the rank test is independent of where and how large the component is
+            origin = X[fixed[0]] if fixed.size else X[comp[0]]
+            size = max(float(np.ptp(X[comp], axis=0).max()), 1e-30)
             rows = []
-            for n in np.flatnonzero((roots[:N] == r) & (self.node_free == 0)):
-                modes = np.cross(np.eye(3), X[n]).T  # column k: displacement of the node under rotation e_k
+            for n in fixed:
+                modes = np.cross(np.eye(3), (X[n] - origin) / size).T  # column k: node motion under rotation e_k
                 for c in range(3):
                     rows.append(np.concatenate([np.eye(3)[c], modes[c]]))
             for k in np.flatnonzero((roots[N:] == r) & (self.frame_free == 0)):
                 for c in range(3):
                     rows.append(np.concatenate([np.zeros(3), np.eye(3)[c]]))
-            if not rows or np.linalg.matrix_rank(np.array(rows), tol=1e-9 * max(1.0, np.abs(X).max())) < 6:
-                nodes = np.flatnonzero(roots[:N] == r)
+            if not rows or np.linalg.matrix_rank(np.array(rows), tol=1e-9) < 6:
                 raise ValueError(
-                    f"the rod component with nodes {nodes[0]}..{nodes[-1]} (copy {h['node_copy'][nodes[0]]}) has "
+                    f"the rod component with nodes {comp[0]}..{comp[-1]} (copy {h['node_copy'][comp[0]]}) has "
                     "unconstrained rigid-body motion: clamp at least one node and one frame of it "
                     "(or three non-collinear nodes)")
 

@@ -57,7 +57,8 @@ class Section:
 
     @staticmethod
     def rectangle(h: float, w: float, nu: float = 0.2) -> "Section":
-        """Rectangle of thickness h along d1 and width w along d2 (nm); Cowper's
+        """Rectangle of thickness h along d1 and width w along d2 (nm): I1 = h w^3/12 (about d1),
+        I2 = w h^3/12 (about d2, the stiffness against bending the thin way); Cowper's
         k = 10(1+nu)/(12+11nu); torsion J = beta w h^3 with the series beta(h/w) of a thin strip."""
         h = float(positive("h (section thickness, nm)", h))
         w = float(positive("w (section width, nm)", w))
@@ -65,7 +66,7 @@ class Section:
         k = 10.0 * (1.0 + nu) / (12.0 + 11.0 * nu)
         a, b = max(h, w), min(h, w)
         J = a * b**3 * (1.0 / 3.0 - 0.21 * (b / a) * (1.0 - (b / a) ** 4 / 12.0))
-        return Section(h * w, w * h**3 / 12.0, h * w**3 / 12.0, J, k, k)
+        return Section(h * w, h * w**3 / 12.0, w * h**3 / 12.0, J, k, k)  # I1 about d1, I2 about d2
 
     @staticmethod
     def blend(s0: "Section", s1: "Section", t: float) -> "Section":

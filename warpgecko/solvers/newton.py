@@ -72,8 +72,10 @@ class Newton:
         self._place(st, x0, q0, dx, dth, best[1])
         return best[1], best[2], best[3]
 
-    def solve(self, state, control) -> SolveResult:
-        """Newton iterations from ``state`` (not modified) to equilibrium under ``control``."""
+    def solve(self, state, control, max_iter: int | None = None) -> SolveResult:
+        """Newton iterations from ``state`` (not modified) to equilibrium under ``control``
+        (at most ``max_iter``, default the solver's)."""
+        max_iter = self.max_iter if max_iter is None else int(max_iter)
         t0 = time.perf_counter()
         sc, m = self.scene, self.scene.model
         st = state.copy()
@@ -82,7 +84,7 @@ class Newton:
         g, res = self._forces(st, control)
         history = [float(res.max())]
         message, converged, it = "", False, 0
-        for it in range(1, self.max_iter + 1):
+        for it in range(1, max_iter + 1):
             if not np.all(np.isfinite(g)):
                 message = "non-finite residual"
                 break
@@ -112,7 +114,7 @@ class Newton:
             history.append(float(res.max()))
         else:
             converged = bool(res.max() <= self.tol)
-            message = "" if converged else f"no convergence in {self.max_iter} iterations"
+            message = "" if converged else f"no convergence in {max_iter} iterations"
         return SolveResult(converged=converged, iterations=it, residual=res, method="newton", message=message,
                            history=history, wall_s=time.perf_counter() - t0, state=st,
                            rates=convergence_orders(history))

@@ -154,9 +154,11 @@ class Relaxation:
         f, tau = self.scene.evaluate_forces(self.st, self.ctl)
         return self.scene.residual(f, tau)
 
-    def solve(self, state, control, progress=None) -> SolveResult:
+    def solve(self, state, control, progress=None, max_iter: int | None = None) -> SolveResult:
         """Relax ``state`` (not modified) under ``control``; returns a result with a new state.
-        ``progress``: optional callable(iterations, residual) called after each chunk."""
+        ``progress``: optional callable(iterations, residual) called after each chunk;
+        ``max_iter``: this solve's iteration limit (default: the solver's)."""
+        max_iter = self.max_iter if max_iter is None else positive_int("max_iter", max_iter, _BODY)
         t0 = time.perf_counter()
         sc = self.scene
         self.st.assign(state)
@@ -175,8 +177,8 @@ class Relaxation:
         converged = bool(np.all(res <= self.tol))
         backup = self.st.copy()
         while not converged:
-            if total >= self.max_iter:
-                message = f"iteration limit {self.max_iter} reached"
+            if total >= max_iter:
+                message = f"iteration limit {max_iter} reached"
                 break
             start_res = max(history[-1], self.tol)
             total += self._run_chunk()

@@ -1,0 +1,77 @@
+"""Lennard-Jones pad adhesion to a rigid flat substrate z = 0 (``warpgecko.kernels.adhesion``).
+
+Variants:
+* ``paper``: the paper's force (eqs. 18, 20), normal to the substrate, no moment; Newton uses the
+  paper's approximate tangent (eqs. 25-29: the derivative at fixed inclination, i.e. the
+  position-position block only). Not conservative, so it has no energy.
+* ``consistent``: the full variation of the pad's interaction energy, including the moment from
+  the dependence on the pad's orientation, with its exact tangent.
+"""
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from ..kernels.adhesion import adhesion
+from ..validation import choice, positive
+from .base import Effect, Stencil
+
+VARIANTS = ("paper", "consistent")
+#: equilibrium gap of the LJ traction, T(d_eq) = 0: d_eq = 15^(-1/6) r0
+D_EQ_FACTOR = 15.0 ** (-1.0 / 6.0)
+
+
+def gauss_points(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre abscissae on [0, 1] and weights summing to 1."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (x + 1.0), 0.5 * w
+
+
+class PadAdhesion(Effect):
+    """Adhesion of the pad ``edges``; ``width(S)`` (nm) gives the pad width at reference arc length
+    S, ``edge_S`` the (S_i, S_j) of each edge; h (nm), A_H (aJ), r0 (nm)."""
+
+    def __init__(self, model, edges, edge_S, width, h: float, A_H: float = 0.1, r0: float = 0.4,
+                 variant: str = "paper", n_gauss: int = 2, d_c: float | None = None):
+        super().__init__(model)
+        self.variant = choice("adhesion variant", variant, VARIANTS)
+        h = float(positive("h (pad thickness, nm)", h))
+        A_H = float(positive("A_H (Hamaker constant, aJ)", A_H))
+        r0 = float(positive("r0 (LJ equilibrium spacing, nm)", r0))
+        d_c = 0.5 * D_EQ_FACTOR * r0 if d_c is None else float(positive("d_c (regularisation distance, nm)", d_c))
+        edges = np.asarray(edges, dtype=np.int64)
+        S = np.asarray(edge_S, dtype=float).reshape(len(edges), 2)
+        xi, wg = gauss_points(int(n_gauss))
+        Sg = S[:, :1] + xi[None, :] * (S[:, 1:] - S[:, :1])
+        omega = np.asarray(width(Sg), dtype=float) * wg[None, :] * np.abs(S[:, 1:] - S[:, :1])
+        positive("pad width w(S) at the quadrature points (nm)", omega)
+        self.K = adhesion(model.dtype, self.variant == "consistent")
+        t, dev, n = model.types, model.device, len(edges)
+        p = self.K.PadParams()
+        p.a = wp.full(n, model.dtype(A_H / (2.0 * np.pi * r0**3)), dtype=model.dtype, device=dev)
+        p.r0 = wp.full(n, model.dtype(r0), dtype=model.dtype, device=dev)
+        p.d_c = wp.full(n, model.dtype(d_c), dtype=model.dtype, device=dev)
+        p.h = wp.full(n, model.dtype(h), dtype=model.dtype, device=dev)
+        p.xi = wp.array(np.broadcast_to(xi, (n, len(xi))).astype(t.np), dtype=model.dtype, device=dev)
+        p.omega = wp.array(omega.astype(t.np), dtype=model.dtype, device=dev)
+        self.params, self.edges, self.h, self.A_H, self.r0 = p, edges, h, A_H, r0
+        self.quad_S = Sg
+        self._stencil = Stencil(model, "edge", self.K.pad_adhesion, p, edges,
+                                columns=None if self.variant == "consistent" else (0, 1))
+        self._gap = wp.zeros((n, len(xi)), dtype=model.dtype, device=dev)
+        self._traction = wp.zeros((n, len(xi)), dtype=model.dtype, device=dev)
+
+    def stencils(self) -> list[Stencil]:
+        return [self._stencil]
+
+    def energy(self, state, control):
+        return super().energy(state, control) if self.variant == "consistent" else None
+
+    def pad_state(self, state) -> tuple[np.ndarray, np.ndarray]:
+        """Bottom-face gap r1 (nm) and traction T_c (GPa, > 0 repulsive) at every quadrature point,
+        arrays (n_edges, n_gauss) ordered like ``edges``."""
+        m = self.model
+        wp.launch(self.K.pad_state, dim=len(self.edges), device=m.device,
+                  inputs=[self.params, self._stencil.items, m.edge_i, m.edge_j, m.edge_frame, state.x, state.q,
+                          self._gap, self._traction])
+        return self._gap.numpy().astype(np.float64), self._traction.numpy().astype(np.float64)

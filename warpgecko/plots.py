@@ -1,0 +1,62 @@
+"""Figures a person wants to look at (matplotlib, Agg backend): the spatula pull-off (Fig. 7)."""
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+BRANCH_STYLE = {
+    "B-A": ("tab:blue", "push B to A"),
+    "A-C": ("tab:blue", "pull A to C"),
+    "C-E": ("tab:orange", "after jump-off"),
+    "E-D": ("tab:green", "push back E to D"),
+    "D-B": ("tab:purple", "after jump-to-contact"),
+}
+
+
+def spatula_figure(result, spatula, path, title: str = "") -> None:
+    """P(u) with the branches, the jumps (dashed) and the states A-E, beside the deformed
+    spatula drawn to scale at A-E."""
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(13, 5.2), gridspec_kw={"width_ratios": [1.1, 1]})
+    rows = result.rows
+    for branch, (color, label) in BRANCH_STYLE.items():
+        pts = [(result.u(r), r.P) for r in rows if r.branch == branch]
+        if pts:
+            u, P = np.array(pts).T
+            order = np.argsort(u)
+            ax.plot(u[order], P[order], "-", color=color, lw=1.6, label=label)
+    for i, r in enumerate(rows):
+        if r.branch.startswith("jump") and i + 1 < len(rows):
+            nxt = rows[i + 1]
+            ax.plot([result.u(r), result.u(nxt)], [r.P, nxt.P], "--", color="0.4", lw=1.0)
+    colors = {"A": "tab:red", "B": "k", "C": "tab:orange", "D": "tab:green", "E": "tab:purple"}
+    for k, idx in sorted(result.labels.items()):
+        r = rows[idx]
+        ax.plot(result.u(r), r.P, "o", color=colors[k], ms=7, zorder=5)
+        ax.annotate(k, (result.u(r), r.P), textcoords="offset points", xytext=(6, 6), fontsize=12, weight="bold")
+    ax.axhline(0.0, color="0.7", lw=0.8)
+    ax.set_xlabel("clamp displacement u (nm)")
+    ax.set_ylabel("pull-off force P (nN)")
+    ax.legend(loc="lower right", fontsize=8, frameon=False)
+    ax.grid(alpha=0.3)
+    ax.set_title("load-displacement")
+
+    for k, idx in sorted(result.labels.items()):
+        x = rows[idx].state.positions()[: len(spatula.S)]
+        bx.plot(x[:, 0], x[:, 2], "-", color=colors[k], lw=1.5, label=f"{k}: u = {result.u(rows[idx]):.0f} nm")
+        bx.plot(x[-1, 0], x[-1, 2], "s", color=colors[k], ms=4)
+    xl = bx.get_xlim()
+    bx.fill_between([xl[0] - 50, xl[1] + 50], -40, 0, color="0.85", zorder=0)
+    bx.set_xlim(xl[0] - 20, xl[1] + 20)
+    bx.set_aspect("equal")
+    bx.set_xlabel("x (nm)")
+    bx.set_ylabel("z (nm)")
+    bx.set_title("deformed spatula at A-E (to scale; substrate grey)")
+    bx.legend(fontsize=8, frameon=False, loc="upper left")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)

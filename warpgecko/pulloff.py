@@ -1,0 +1,255 @@
+"""The spatula pull-off protocol (paper section 5, Fig. 7) under displacement control.
+
+The clamp moves normal to the substrate. P is the clamp's reaction along +z (nN): positive when
+the clamp pulls the spatula away from the substrate. Phases:
+
+1. approach from the straight, free spatula until the pad has zipped onto the substrate (its
+   adhered length exceeds ``zip_fraction`` of the pad; resting on the tip corner is not enough),
+2. state B: the clamp height where P = 0 on the adhered branch (secant search); it defines u = 0
+   and H_sp,
+3. push to A (u = ``u_push``), then pull through the maximum and the jump-off (C, the last stable
+   state before it) until the spatula is released (E: no quadrature point closer than
+   ``release_gap`` to the substrate, where eq. 21 has fallen below 1 % of its maximum),
+4. push back from E through the jump-to-contact (D, the last stable state before it) to u = 0.
+
+A jump is a dynamic event: detected when a step moves some node by more than
+``jump_factor`` |du| + ``jump_floor`` (a continuous branch moves with the clamp), located by
+bisection to ``locate_tol`` and recorded as a marked pair of rows, never as a path of equilibria.
+Every recorded row is a converged equilibrium of the solver that produced it.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from . import so3
+from .solvers.result import NotConverged
+from .validation import positive
+
+
+@dataclass
+class Row:
+    """One recorded equilibrium (or the two ends of a jump)."""
+
+    z: float  # clamp displacement from its initial position, nm
+    P: float  # nN
+    branch: str
+    state: object
+    adhered: float  # adhered pad length (quadrature points with gap < contact_gap), nm
+    front: float  # arc length of the adhered point farthest from the tip, nm
+    min_gap: float  # nm
+    iterations: int
+    residual: float
+    solver: str
+
+
+@dataclass
+class PulloffConfig:
+    du: float = 2.0  # nm, pull / push step
+    du_approach: float = 5.0  # nm
+    u_push: float = -50.0  # nm, state A
+    zip_fraction: float = 0.25
+    contact_gap: float = 0.5  # nm
+    release_gap: float = 1.8  # nm (paper: eq. 21 < 1 % of its maximum beyond 1.8 nm)
+    jump_factor: float = 10.0
+    jump_floor: float = 2.0  # nm
+    locate_tol: float = 0.05  # nm
+    P_tol: float = 1e-3  # nN, |P| at state B
+    max_steps: int = 5000
+    locate_max_iter: int = 300_000  # iteration cap of a solve while locating a jump
+    max_pull: float = 1000.0  # nm beyond B without release: an error
+
+    def __post_init__(self):
+        for name in ("du", "du_approach", "zip_fraction", "contact_gap", "release_gap", "jump_factor", "jump_floor",
+                     "locate_tol", "P_tol"):
+            positive(name, getattr(self, name))
+        if not self.u_push < 0:
+            raise ValueError(f"u_push (state A displacement, nm) must be < 0; got {self.u_push}")
+
+
+@dataclass
+class PulloffResult:
+    rows: list[Row]
+    z_B: float  # clamp displacement at state B, nm
+    H_sp: float  # clamp height at state B, nm
+    labels: dict = field(default_factory=dict)  # state letter -> row index
+    wall_s: float = 0.0
+
+    def u(self, row: Row) -> float:
+        return row.z - self.z_B
+
+    def branch_rows(self, *branches) -> list[Row]:
+        return [r for r in self.rows if r.branch in branches]
+
+
+class Pulloff:
+    """Runs the protocol on a ``Spatula`` with a ``primary`` solver (relaxation or Newton) and a
+    relaxation ``fallback`` for the steps the primary cannot take (first touch, jumps)."""
+
+    def __init__(self, spatula, primary, fallback=None, config: PulloffConfig | None = None, progress=True):
+        self.sp, self.primary, self.fallback = spatula, primary, fallback
+        self.cfg = config or PulloffConfig()
+        self.ctl = spatula.model.control()
+        self.progress = progress
+        self._bar = None
+
+    # ------------------------------------------------------------------ one equilibrium
+    def measure(self, state):
+        sp = self.sp
+        (R, _), = sp.scene.reactions(state, self.ctl)
+        gap, _ = sp.adhesion.pad_state(state)
+        on = gap < self.cfg.contact_gap
+        front = float(sp.adhesion.quad_S[on].max()) if on.any() else 0.0
+        return float(R[0, 2]), float(on.sum() * sp.params.L_p / gap.size), front, float(gap.min())
+
+    def solve(self, z: float, guess, branch: str, required: bool = True) -> Row | None:
+        """The equilibrium at clamp displacement z from ``guess``. If no solver converges: raise,
+        or (``required=False``, used while locating a jump) return None."""
+        self.ctl.set_displacement((0.0, 0.0, z))
+        cap = None if required else self.cfg.locate_max_iter
+        res = self.primary.solve(guess, self.ctl, max_iter=cap)
+        if not res.converged and self.fallback is not None:
+            res = self.fallback.solve(guess, self.ctl, max_iter=cap)
+        if not res.converged:
+            if not required:
+                return None
+            raise NotConverged(f"{res.method} failed at clamp displacement {z:.4f} nm ({branch}): {res.message}")
+        P, adhered, front, gap = self.measure(res.state)
+        if self._bar is not None:
+            self._bar.update(1)
+            self._bar.set_postfix_str(f"{branch} z={z:8.2f} nm P={P:7.3f} nN it={res.iterations}")
+        return Row(z, P, branch, res.state, adhered, front, gap, res.iterations, res.max_residual, res.method)
+
+    def _moved(self, a: Row, b: Row) -> float:
+        return float(np.abs(b.state.positions() - a.state.positions()).max())
+
+    def _jumped(self, a: Row, b: Row) -> bool:
+        return self._moved(a, b) > self.cfg.jump_factor * abs(b.z - a.z) + self.cfg.jump_floor
+
+    @staticmethod
+    def _predict(last: Row, prev: Row | None, z: float):
+        """Secant predictor: extrapolate positions and rotations linearly in z."""
+        if prev is None or prev.z == last.z:
+            return last.state
+        s = (z - last.z) / (last.z - prev.z)
+        if abs(s) > 2.0:
+            return last.state
+        st = last.state.copy()
+        x1, x0 = last.state.positions(), prev.state.positions()
+        st.x.assign(x1 + s * (x1 - x0))
+        q1, q0 = last.state.rotations(), prev.state.rotations()
+        dq = so3.rotvec_from_quat(so3.quat_mul(q1, so3.quat_conj(q0)))
+        st.q.assign(so3.quat_mul(so3.quat_from_rotvec(s * dq), q1))
+        return st
+
+    # ------------------------------------------------------------------ a branch with jumps
+    def advance(self, rows: list[Row], z_to: float, dz: float, branch: str, jump_label: str, after: str,
+                stop=None) -> tuple[list[Row], int | None]:
+        """Step from rows[-1] towards z_to by dz; at the first jump locate it and record the pair
+        (last stable row, jump marker, first row after it); then continue with branch ``after``.
+        ``stop(row)`` may end the walk early. Returns (rows, index of the last stable row before
+        the jump, or None)."""
+        last, prev = rows[-1], (rows[-2] if len(rows) > 1 and rows[-2].branch == rows[-1].branch else None)
+        sgn = np.sign(z_to - last.z)
+        jump_at = None
+        for _ in range(self.cfg.max_steps):
+            if sgn * (z_to - last.z) <= 1e-9 or (stop is not None and stop(last)):
+                break
+            z = last.z + sgn * min(dz, abs(z_to - last.z))
+            new = self.solve(z, self._predict(last, prev, z), branch)
+            if jump_at is None and self._jumped(last, new):
+                # locate the jump: lo stays on the branch; a midpoint that jumps, or whose solve does
+                # not converge (the slowing down next to a fold), lies beyond it and is not recorded
+                lo, z_hi = last, new.z
+                while abs(z_hi - lo.z) > self.cfg.locate_tol:
+                    mid = self.solve(0.5 * (lo.z + z_hi), lo.state, branch, required=False)
+                    if mid is None or self._jumped(lo, mid):
+                        z_hi = 0.5 * (lo.z + z_hi)
+                    else:
+                        rows.append(mid)
+                        lo = mid
+                if rows[-1] is not lo:
+                    rows.append(lo)
+                jump_at = len(rows) - 1
+                rows.append(Row(lo.z, lo.P, jump_label, lo.state, lo.adhered, lo.front, lo.min_gap, 0, 0.0, "jump"))
+                after_row = self.solve(z_hi, new.state, after)  # first equilibrium past the jump
+                rows.append(after_row)
+                branch, last, prev = after, after_row, None
+                continue
+            rows.append(new)
+            prev, last = last, new
+        return rows, jump_at
+
+    # ------------------------------------------------------------------ the protocol
+    def run(self, state=None) -> PulloffResult:
+        t0 = time.perf_counter()
+        cfg, p = self.cfg, self.sp.params
+        self._bar = tqdm(desc="spatula pull-off", unit="step", disable=not self.progress, leave=True)
+        try:
+            state = self.sp.model.state() if state is None else state
+            rows = [self.solve(0.0, state, "approach")]
+            # 1. approach until zipped
+            floor = -self.sp.clamp_height0 + 0.05 * p.L_sp
+            rows, _ = self.advance(rows, floor, cfg.du_approach, "approach", "jump-to-contact (approach)", "approach",
+                                   stop=lambda r: r.adhered >= cfg.zip_fraction * p.L_p)
+            if rows[-1].adhered < cfg.zip_fraction * p.L_p:
+                raise NotConverged("the pad did not zip onto the substrate during the approach")
+            approach = rows
+            # 2. state B: P = 0 on the adhered branch
+            B = self._find_zero(rows[-1])
+            z_B = B.z
+            out = [r for r in approach]
+            B.branch = "B"
+            out.append(B)
+            labels = {}
+            # 3. push to A, pull to release
+            rows, _ = self.advance([B], z_B + cfg.u_push, cfg.du, "B-A", "", "B-A")
+            out += rows[1:]
+            labels["A"] = len(out) - 1
+            rows[-1] = _relabel(rows[-1], "A-C")
+            rows, c = self.advance([rows[-1]], z_B + cfg.max_pull, cfg.du, "A-C", "jump-off", "C-E",
+                                   stop=lambda r: r.branch == "C-E" and r.min_gap > cfg.release_gap)
+            if c is None or rows[-1].min_gap <= cfg.release_gap:
+                raise NotConverged(f"no jump-off and release within u = {cfg.max_pull} nm of state B")
+            base = len(out)
+            out += rows[1:]
+            labels["C"] = base + c - 1
+            labels["E"] = len(out) - 1
+            # 4. push back to B
+            rows, d = self.advance([_relabel(rows[-1], "E-D")], z_B, cfg.du, "E-D", "jump-to-contact", "D-B")
+            base = len(out)
+            out += rows[1:]
+            if d is not None:
+                labels["D"] = base + d - 1
+            labels["B"] = next(i for i, r in enumerate(out) if r.branch == "B")
+        finally:
+            self._bar.close()
+            self._bar = None
+        return PulloffResult(out, z_B, self.sp.clamp_height0 + z_B, labels, time.perf_counter() - t0)
+
+    def _find_zero(self, start: Row) -> Row:
+        """Secant / bisection on the clamp displacement for P = 0 on the adhered branch."""
+        cfg = self.cfg
+        a = start
+        step = -cfg.du if a.P > 0 else cfg.du
+        b = self.solve(a.z + step, a.state, "approach")
+        while np.sign(b.P) == np.sign(a.P):
+            a, b = b, self.solve(b.z + step, b.state, "approach")
+        for _ in range(60):
+            if abs(b.P) <= cfg.P_tol:
+                return b
+            z = b.z - b.P * (b.z - a.z) / (b.P - a.P)
+            lo, hi = sorted([a.z, b.z])
+            if not lo < z < hi:
+                z = 0.5 * (a.z + b.z)
+            c = self.solve(z, a.state if abs(a.z - z) < abs(b.z - z) else b.state, "approach")
+            a, b = (a, c) if np.sign(c.P) != np.sign(a.P) else (b, c)
+        raise NotConverged("state B (P = 0) not found")
+
+
+def _relabel(row: Row, branch: str) -> Row:
+    return Row(row.z, row.P, branch, row.state, row.adhered, row.front, row.min_gap, row.iterations, row.residual,
+               row.solver)
