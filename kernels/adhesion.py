@@ -3,26 +3,35 @@
 Substrate: the plane z = 0 with outward normal n2 = +z. For a material point at distance d from it,
 with a = A_H / (2 pi r0^3) (GPa) and rho = r0/d:
 
-    body force (eq. 8)  B(d) = (a/r0) [rho^10/5 - rho^4]                      nN/nm^3, > 0 repulsive
-    traction  (eq. 21)  T(d) = a [rho^9/45 - rho^3/3],  T' = -B               GPa
-    its integral        U(d) = a r0 [rho^2/6 - rho^8/360],  U' = T            nN/nm
+    body force (eq. 8)   B(d) = (a/r0) [rho^10/5 - rho^4]        nN/nm^3, > 0 repulsive
+    traction (eq. 21)    T(d) = a [rho^9/45 - rho^3/3]           GPa, T' = -B: the energy per volume
+    integrals            U(d) = a r0 [rho^2/6 - rho^8/360]       U' = T (nN/nm)
+                         V(d) = a r0^2 [rho^7/2520 - rho/6]      V' = U (nN)
 
-Below d_c the law is continued by the quadratic Taylor polynomial of T at d_c (U by its integral),
+A per-element factor scales the attractive part (rho^3 terms) of the law: 1 is the paper's law, 0
+leaves only the repulsive wall (a pad that has jumped off is released, see warpgecko.pulloff).
+Below d_c the law is continued by the Taylor polynomial of T (degree 2) at d_c and its integrals,
 so that a state pushed into the substrate has finite forces and no NaN; d_c = d_eq/2 by default,
-far inside the repulsive wall (T(d_c) ~ 500 x the attraction maximum).
+deep inside the repulsive wall (T(d_c) ~ 500 x the attraction maximum).
 
-A pad quadrature point at height r (mid-plane) whose cross-section director d1 makes
-c = cos(alpha) = d1 . n2 with the normal has its bottom and top faces at r -/+ h c/2 (eq. 17) and
-the interaction energy (reference volume element w dr dS / cos alpha, eq. 16)
+A pad element (edge i -> j, a straight segment with a rigid rectangular section h x w; its
+cross-section director d1 makes c = cos(alpha) = d1 . n2 with the normal) has its material at
+heights z = z_M(S) + zeta c, zeta in [-h/2, h/2] (eq. 17), and the interaction energy (reference
+volume element w dr dS / cos(alpha), eq. 16)
 
-    Pi = omega Psi(r, c),  Psi = [U(r + h|c|/2) - U(r - h|c|/2)] / |c|  =  h <T>_[r1, r2],
+    Pi = w h L0 < T(z_M + y) >,   z_M uniform on [z_i, z_j],  y uniform on [-h|c|/2, h|c|/2].
 
-omega = w(S) x (quadrature weight) in nm^2. Psi is evaluated in closed form, or by its Taylor series
-in h c when the faces nearly coincide, so that c -> 0 never divides 0 by 0. The paper's force
-(eqs. 18, 20) is  F = -omega dPsi/dr n2 = omega [T(r1) - T(r2)]/c n2  at fixed alpha; the
-energy-consistent variant adds the moment tau = -omega dPsi/dc (d1 x n2) from the dependence of Pi
-on the orientation. The inclination is taken from the cross-section director d1 (the rotation of
-the Simo-Reissner cross-section), the kinematically exact choice for r1, r2.
+Two quadratures of the integral over S:
+
+* ``exact`` (default): the average is taken in closed form through V (four corner values of the
+  element's side profile), with Taylor series where the element is nearly flat or nearly
+  vertical, so that c -> 0 or z_i -> z_j never divides 0 by 0. A steep element standing on its
+  corner then interacts with the volume it really has near the substrate.
+* ``gauss``: n Gauss points along S (the paper uses 2), each with the closed-form thickness average
+  h <T>_[r1, r2] = [U(r2) - U(r1)]/c.
+
+The paper's force (eqs. 18, 20) is F = -dPi/dz_M n2 at fixed alpha (no moment); the energy-
+consistent variant adds the moment tau = -dPi/dc (d1 x n2) from the dependence on orientation.
 """
 import functools
 from types import SimpleNamespace
@@ -31,71 +40,139 @@ import warp as wp
 
 from .precision import module_name, types
 
+#: relative size below which a divided difference is replaced by its Taylor series
+TAYLOR = 1.0e-3
+
 
 @functools.cache
-def adhesion(dtype, consistent: bool) -> SimpleNamespace:
+def adhesion(dtype, consistent: bool, exact: bool) -> SimpleNamespace:
     t = types(dtype)
     vec3, quat = t.vec3, t.quat
+    taylor = dtype(TAYLOR)
 
     @wp.struct
     class PadParams:
         a: wp.array(dtype=dtype)  # A_H / (2 pi r0^3), GPa, per stencil
         r0: wp.array(dtype=dtype)  # nm
         d_c: wp.array(dtype=dtype)  # regularisation distance, nm
+        attraction: wp.array(dtype=dtype)  # factor on the attractive (rho^3) part of the law
         h: wp.array(dtype=dtype)  # pad thickness, nm
-        xi: wp.array2d(dtype=dtype)  # quadrature abscissae along the edge, [n, n_gauss]
-        omega: wp.array2d(dtype=dtype)  # w(S_g) * weight_g, nm^2, [n, n_gauss]
+        xi: wp.array2d(dtype=dtype)  # gauss: abscissae along the edge, [n, n_q]
+        omega: wp.array2d(dtype=dtype)  # gauss: w(S_g) weight_g L0; exact: w(S_mid) L0; nm^2
 
     @wp.func
-    def lj_law(d: dtype, a: dtype, r0: dtype, dc: dtype):
-        """(U, T, T', T'', T''', T'''') at distance d (nm), regularised below d_c."""
+    def lj_law(d: dtype, a: dtype, r0: dtype, dc: dtype, lam: dtype):
+        """(V, U, T, T', T'', T''', T'''') at distance d (nm), regularised below d_c; ``lam``
+        scales the attractive (rho^3) part (1: the full law)."""
         e = dtype(0.0)
         dd = d
         if d < dc:
             e = d - dc
             dd = dc
         rho = r0 / dd
-        r3 = rho * rho * rho
-        r9 = r3 * r3 * r3
+        r1 = lam * rho
+        r3 = r1 * rho * rho
+        r9 = rho * rho * rho * rho * rho * rho * rho * rho * rho
         inv = dtype(1.0) / dd
-        U = a * r0 * (rho * rho / dtype(6.0) - r9 / rho / dtype(360.0))
+        V = a * r0 * r0 * (r9 / (rho * rho) / dtype(2520.0) - r1 / dtype(6.0))
+        U = a * r0 * (r1 * rho / dtype(6.0) - r9 / rho / dtype(360.0))
         T = a * (r9 / dtype(45.0) - r3 / dtype(3.0))
         T1 = a * inv * (r3 - r9 / dtype(5.0))
         T2 = a * inv * inv * (dtype(2.0) * r9 - dtype(4.0) * r3)
         T3 = a * inv * inv * inv * (dtype(20.0) * r3 - dtype(22.0) * r9)
         T4 = a * inv * inv * inv * inv * (dtype(264.0) * r9 - dtype(120.0) * r3)
         if d < dc:
-            U = U + T * e + dtype(0.5) * T1 * e * e + T2 * e * e * e / dtype(6.0)
-            T = T + T1 * e + dtype(0.5) * T2 * e * e
+            e2 = e * e
+            V = V + U * e + dtype(0.5) * T * e2 + T1 * e2 * e / dtype(6.0) + T2 * e2 * e2 / dtype(24.0)
+            U = U + T * e + dtype(0.5) * T1 * e2 + T2 * e2 * e / dtype(6.0)
+            T = T + T1 * e + dtype(0.5) * T2 * e2
             T1 = T1 + T2 * e
             T3 = dtype(0.0)
             T4 = dtype(0.0)
-        return U, T, T1, T2, T3, T4
+        return V, U, T, T1, T2, T3, T4
 
     @wp.func
-    def pad_point(r: dtype, c: dtype, h: dtype, a: dtype, r0: dtype, dc: dtype):
-        """Psi (nN/nm), dPsi/dr (GPa) and dPsi/dc (nN/nm) of one quadrature point."""
+    def slab(z: dtype, delta: dtype, a: dtype, r0: dtype, dc: dtype, lam: dtype, scale: dtype):
+        """Averages over y in [-delta, delta] at height z: E[U], E[T], E[T'], E[T''], E[T'''],
+        E[T''''] and the delta-derivatives of E[U], E[T], E[T'']."""
+        B = dtype(0.0)
+        A = dtype(0.0)
+        A1 = dtype(0.0)
+        A2 = dtype(0.0)
+        A3 = dtype(0.0)
+        A4 = dtype(0.0)
+        Bd = dtype(0.0)
+        Ad = dtype(0.0)
+        A2d = dtype(0.0)
+        if delta < taylor * scale:
+            V, U, T, T1, T2, T3, T4 = lj_law(z, a, r0, dc, lam)
+            d2 = delta * delta
+            B = U + d2 * T1 / dtype(6.0) + d2 * d2 * T3 / dtype(120.0)
+            A = T + d2 * T2 / dtype(6.0) + d2 * d2 * T4 / dtype(120.0)
+            A1 = T1 + d2 * T3 / dtype(6.0)
+            A2 = T2 + d2 * T4 / dtype(6.0)
+            A3 = T3
+            A4 = T4
+            Bd = delta * T1 / dtype(3.0) + d2 * delta * T3 / dtype(30.0)
+            Ad = delta * T2 / dtype(3.0) + d2 * delta * T4 / dtype(30.0)
+            A2d = delta * T4 / dtype(3.0)
+        else:
+            Vm, Um, Tm, T1m, T2m, T3m, T4m = lj_law(z - delta, a, r0, dc, lam)
+            Vp, Up, Tp, T1p, T2p, T3p, T4p = lj_law(z + delta, a, r0, dc, lam)
+            s = dtype(0.5) / delta
+            B = (Vp - Vm) * s
+            A = (Up - Um) * s
+            A1 = (Tp - Tm) * s
+            A2 = (T1p - T1m) * s
+            A3 = (T2p - T2m) * s
+            A4 = (T3p - T3m) * s
+            Bd = (Up + Um) * s - B / delta
+            Ad = (Tp + Tm) * s - A / delta
+            A2d = (T2p + T2m) * s - A2 / delta
+        return B, A, A1, A2, A3, A4, Bd, Ad, A2d
+
+    @wp.func
+    def element(zi: dtype, zj: dtype, c: dtype, h: dtype, a: dtype, r0: dtype, dc: dtype, lam: dtype):
+        """<T> over the element's side profile (GPa) and its derivatives d/dz_i, d/dz_j (GPa/nm)
+        and d/dc (GPa)."""
         ca = wp.abs(c)
+        delta = dtype(0.5) * h * ca
+        scale = wp.max(wp.min(zi, zj) - delta, dc)
+        dz = zj - zi
+        DD = dtype(0.0)
+        Di = dtype(0.0)
+        Dj = dtype(0.0)
+        Dd = dtype(0.0)
+        if wp.abs(dz) < taylor * scale:
+            B, A, A1, A2, A3, A4, Bd, Ad, A2d = slab(dtype(0.5) * (zi + zj), delta, a, r0, dc, lam, scale)
+            d2 = dz * dz
+            DD = A + A2 * d2 / dtype(24.0) + A4 * d2 * d2 / dtype(1920.0)
+            even = dtype(0.5) * A1 + A3 * d2 / dtype(48.0)
+            odd = A2 * dz / dtype(12.0) + A4 * d2 * dz / dtype(480.0)
+            Dj = even + odd
+            Di = even - odd
+            Dd = Ad + A2d * d2 / dtype(24.0)
+        else:
+            Bi, Ai, A1i, A2i, A3i, A4i, Bdi, Adi, A2di = slab(zi, delta, a, r0, dc, lam, scale)
+            Bj, Aj, A1j, A2j, A3j, A4j, Bdj, Adj, A2dj = slab(zj, delta, a, r0, dc, lam, scale)
+            DD = (Bj - Bi) / dz
+            Dj = (Aj - DD) / dz
+            Di = (DD - Ai) / dz
+            Dd = (Bdj - Bdi) / dz
         sgn = dtype(1.0)
         if c < dtype(0.0):
             sgn = dtype(-1.0)
-        delta = dtype(0.5) * h * ca
-        psi = dtype(0.0)
-        dpsi_dr = dtype(0.0)
-        dpsi_dc = dtype(0.0)
-        if delta < dtype(1.0e-3) * wp.max(wp.abs(r), r0):
-            U, T, T1, T2, T3, T4 = lj_law(r, a, r0, dc)
-            d2 = delta * delta
-            psi = h * (T + d2 * T2 / dtype(6.0) + d2 * d2 * T4 / dtype(120.0))
-            dpsi_dr = h * (T1 + d2 * T3 / dtype(6.0))
-            dpsi_dc = h * h * (delta * T2 / dtype(6.0) + d2 * delta * T4 / dtype(60.0))
-        else:
-            U1, Ta, Tb1, Tb2, Tb3, Tb4 = lj_law(r - delta, a, r0, dc)
-            U2, Tc, Td1, Td2, Td3, Td4 = lj_law(r + delta, a, r0, dc)
-            psi = (U2 - U1) / ca
-            dpsi_dr = (Tc - Ta) / ca
-            dpsi_dc = dtype(0.5) * h * (Tc + Ta) / ca - psi / ca
-        return psi, dpsi_dr, dpsi_dc * sgn
+        return DD, Di, Dj, Dd * dtype(0.5) * h * sgn
+
+    @wp.func
+    def pad_point(r: dtype, c: dtype, h: dtype, a: dtype, r0: dtype, dc: dtype, lam: dtype):
+        """Gauss point: <T> over the thickness (GPa), its derivatives d/dr (GPa/nm) and d/dc (GPa)."""
+        delta = dtype(0.5) * h * wp.abs(c)
+        B, A, A1, A2, A3, A4, Bd, Ad, A2d = slab(r, delta, a, r0, dc, lam, wp.max(r - delta, dc))
+        sgn = dtype(1.0)
+        if c < dtype(0.0):
+            sgn = dtype(-1.0)
+        return A, A1, Ad * dtype(0.5) * h * sgn
 
     @wp.func
     def pad_adhesion(p: PadParams, s: int, xi_: vec3, xj_: vec3, q: quat):
@@ -103,41 +180,58 @@ def adhesion(dtype, consistent: bool) -> SimpleNamespace:
         n2 = vec3(dtype(0.0), dtype(0.0), dtype(1.0))
         d1 = wp.quat_rotate(q, vec3(dtype(1.0), dtype(0.0), dtype(0.0)))
         c = wp.dot(d1, n2)
+        h = p.h[s]
         W = dtype(0.0)
         fi = dtype(0.0)
         fj = dtype(0.0)
         dWdc = dtype(0.0)
-        for g in range(p.xi.shape[1]):
-            x = p.xi[s, g]
-            om = p.omega[s, g]
-            r = (dtype(1.0) - x) * xi_[2] + x * xj_[2]
-            psi, dr, dc = pad_point(r, c, p.h[s], p.a[s], p.r0[s], p.d_c[s])
-            W = W + om * psi
-            fi = fi - om * (dtype(1.0) - x) * dr
-            fj = fj - om * x * dr
-            dWdc = dWdc + om * dc
+        if wp.static(exact):
+            m, di, dj, dcc = element(xi_[2], xj_[2], c, h, p.a[s], p.r0[s], p.d_c[s], p.attraction[s])
+            vol = p.omega[s, 0] * h
+            W = vol * m
+            fi = -vol * di
+            fj = -vol * dj
+            dWdc = vol * dcc
+        else:
+            for g in range(p.xi.shape[1]):
+                x = p.xi[s, g]
+                vol = p.omega[s, g] * h
+                m, dr, dcc = pad_point((dtype(1.0) - x) * xi_[2] + x * xj_[2], c, h, p.a[s], p.r0[s], p.d_c[s], p.attraction[s])
+                W = W + vol * m
+                fi = fi - vol * (dtype(1.0) - x) * dr
+                fj = fj - vol * x * dr
+                dWdc = dWdc + vol * dcc
         tau = vec3()
         if wp.static(consistent):
             tau = -dWdc * wp.cross(d1, n2)
         return W, n2 * fi, n2 * fj, tau
 
-    @wp.kernel(enable_backward=False, module=module_name(f"{__name__}.{'consistent' if consistent else 'paper'}", dtype))
+    @wp.kernel(enable_backward=False,
+               module=module_name(f"{__name__}.{'consistent' if consistent else 'paper'}.{'exact' if exact else 'gauss'}",
+                                  dtype))
     def pad_state(p: PadParams, items: wp.array(dtype=wp.int32), edge_i: wp.array(dtype=wp.int32),
                   edge_j: wp.array(dtype=wp.int32), edge_frame: wp.array(dtype=wp.int32),
                   x: wp.array(dtype=vec3), q: wp.array(dtype=quat),
                   gap: wp.array2d(dtype=dtype), traction: wp.array2d(dtype=dtype)):
-        """Per quadrature point: the bottom-face gap r1 = r - h|c|/2 (nm) and the traction
-        T_c = -|c| dPsi/dr = T(r1) - T(r2) (GPa, > 0 repulsive; eq. 20)."""
+        """Per element (exact) or Gauss point: the lowest bottom-face gap (nm) and the normal
+        traction on the pad, force per reference area (GPa, > 0 repulsive; eq. 20)."""
         s = wp.tid()
         e = items[s]
-        d1 = wp.quat_rotate(q[edge_frame[e]], vec3(dtype(1.0), dtype(0.0), dtype(0.0)))
-        c = d1[2]
-        for g in range(p.xi.shape[1]):
-            xg = p.xi[s, g]
-            r = (dtype(1.0) - xg) * x[edge_i[e]][2] + xg * x[edge_j[e]][2]
-            psi, dr, dc = pad_point(r, c, p.h[s], p.a[s], p.r0[s], p.d_c[s])
-            gap[s, g] = r - dtype(0.5) * p.h[s] * wp.abs(c)
-            traction[s, g] = -wp.abs(c) * dr
+        c = wp.quat_rotate(q[edge_frame[e]], vec3(dtype(1.0), dtype(0.0), dtype(0.0)))[2]
+        zi = x[edge_i[e]][2]
+        zj = x[edge_j[e]][2]
+        h = p.h[s]
+        if wp.static(exact):
+            m, di, dj, dcc = element(zi, zj, c, h, p.a[s], p.r0[s], p.d_c[s], p.attraction[s])
+            gap[s, 0] = wp.min(zi, zj) - dtype(0.5) * h * wp.abs(c)
+            traction[s, 0] = -h * (di + dj)
+        else:
+            for g in range(p.xi.shape[1]):
+                xg = p.xi[s, g]
+                r = (dtype(1.0) - xg) * zi + xg * zj
+                m, dr, dcc = pad_point(r, c, h, p.a[s], p.r0[s], p.d_c[s], p.attraction[s])
+                gap[s, g] = r - dtype(0.5) * h * wp.abs(c)
+                traction[s, g] = -h * dr
 
-    return SimpleNamespace(PadParams=PadParams, pad_adhesion=pad_adhesion, pad_point=pad_point, lj_law=lj_law,
-                           pad_state=pad_state)
+    return SimpleNamespace(PadParams=PadParams, pad_adhesion=pad_adhesion, element=element, pad_point=pad_point,
+                           lj_law=lj_law, pad_state=pad_state)

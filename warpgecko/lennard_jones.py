@@ -17,10 +17,20 @@ def body_force(d, A_H=A_H_DEFAULT, r0=R0_DEFAULT):
     return A_H / (2 * np.pi * r0**4) * (rho**10 / 5 - rho**4)
 
 
-def traction(d, A_H=A_H_DEFAULT, r0=R0_DEFAULT):
-    """T(d) = A_H/(2 pi r0^3) [(r0/d)^9/45 - (r0/d)^3/3] (eq. 21), with T' = -B."""
-    rho = r0 / np.asarray(d, dtype=float)
-    return A_H / (2 * np.pi * r0**3) * (rho**9 / 45 - rho**3 / 3)
+def traction(d, A_H=A_H_DEFAULT, r0=R0_DEFAULT, d_c=None):
+    """T(d) = A_H/(2 pi r0^3) [(r0/d)^9/45 - (r0/d)^3/3] (eq. 21), with T' = -B. With ``d_c``,
+    continued below d_c by its quadratic Taylor polynomial there (the kernels' regularisation)."""
+    d = np.asarray(d, dtype=float)
+    a = A_H / (2 * np.pi * r0**3)
+    if d_c is not None:
+        rho_c = r0 / d_c
+        Tc = a * (rho_c**9 / 45 - rho_c**3 / 3)
+        T1 = a / d_c * (rho_c**3 - rho_c**9 / 5)
+        T2 = a / d_c**2 * (2 * rho_c**9 - 4 * rho_c**3)
+        e = d - d_c
+        return np.where(d < d_c, Tc + T1 * e + 0.5 * T2 * e**2, traction(np.maximum(d, d_c), A_H, r0))
+    rho = r0 / d
+    return a * (rho**9 / 45 - rho**3 / 3)
 
 
 def traction_integral(d, A_H=A_H_DEFAULT, r0=R0_DEFAULT):

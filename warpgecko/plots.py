@@ -60,3 +60,61 @@ def spatula_figure(result, spatula, path, title: str = "") -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
+
+
+def released_branches(seta, tip_attached) -> np.ndarray:
+    """Per branch of one copy: True if every tip below it has released."""
+    n_b = len(seta.branch_level)
+    below_attached = np.zeros(n_b, dtype=bool)
+    for b in np.flatnonzero(seta.branch_tip >= 0):
+        if tip_attached[seta.branch_tip[b]]:
+            k = b
+            while k >= 0 and not below_attached[k]:
+                below_attached[k] = True
+                k = seta.branch_parent[k]
+    return ~below_attached
+
+
+def branch_polylines(seta, x) -> list[np.ndarray]:
+    """Node positions (nm) of each branch of copy 0, top to bottom."""
+    ei, ej = seta.model.host["edge_i"], seta.model.host["edge_j"]
+    return [np.vstack([x[ei[edges[0]]], x[ej[edges]]]) for edges in seta.branch_edges]
+
+
+def seta_figure(result, ss, picks: dict, path, title: str = "") -> None:
+    """P(u) and the number of attached tips, beside the 3D seta at the picked rows (released
+    branches red), as in Figs. 8-11."""
+    fig = plt.figure(figsize=(14, 5.4))
+    ax = fig.add_subplot(1, 3, 1)
+    pull = result.pull_rows()
+    u = np.array([r.u for r in pull]) * 1e-3
+    P = np.array([r.P for r in pull]) * 1e-3
+    ax.plot(u, P, "-", color="tab:blue", lw=1.4)
+    for k, idx in picks.items():
+        r = result.rows[idx]
+        ax.plot(r.u * 1e-3, r.P * 1e-3, "o", color="tab:red" if k != "A" else "k")
+        ax.annotate(k, (r.u * 1e-3, r.P * 1e-3), textcoords="offset points", xytext=(5, 5), weight="bold")
+    ax.set_xlabel("u (um)")
+    ax.set_ylabel("P (uN)")
+    ax.grid(alpha=0.3)
+    ax2 = ax.twinx()
+    ax2.plot(u, [r.n_attached for r in pull], "-", color="tab:green", lw=1.0, alpha=0.7)
+    ax2.set_ylabel("attached tips", color="tab:green")
+    ax.set_title("seta load-displacement")
+    for j, (k, idx) in enumerate(picks.items()):
+        r = result.rows[idx]
+        b3 = fig.add_subplot(1, 3, 2 + j, projection="3d")
+        x = r.state.positions() * 1e-3
+        rel = released_branches(ss.seta, ss.tips.attached(r.state))
+        for line, off in zip(branch_polylines(ss.seta, x), rel):
+            b3.plot(line[:, 0], line[:, 1], line[:, 2], color="tab:red" if off else "tab:blue", lw=0.7)
+        b3.set_xlabel("x (um)")
+        b3.set_ylabel("y (um)")
+        b3.set_zlabel("z (um)")
+        b3.set_title(f"{k}: u = {r.u * 1e-3:.2f} um, {r.n_attached} tips attached")
+        b3.view_init(elev=12, azim=-70)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

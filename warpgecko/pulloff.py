@@ -8,8 +8,13 @@ the clamp pulls the spatula away from the substrate. Phases:
 2. state B: the clamp height where P = 0 on the adhered branch (secant search); it defines u = 0
    and H_sp,
 3. push to A (u = ``u_push``), then pull through the maximum and the jump-off (C, the last stable
-   state before it) until the spatula is released (E: no quadrature point closer than
-   ``release_gap`` to the substrate, where eq. 21 has fallen below 1 % of its maximum),
+   state before it) until the spatula is released (E: no part of the pad closer than
+   ``release_gap`` to the substrate, where eq. 21 has fallen below 1 % of its maximum).
+   The jump-off releases the pad: from the jump until E the law keeps only its repulsive wall
+   (``PadAdhesion.set_attraction(0)``), so the tip, which may still touch the substrate because
+   the jump happens below the height of the straight spatula, rests on it but does not re-adhere.
+   (With the full law the tip re-adheres at its corner, turns end-on and is held by its end face,
+   a rigid-cross-section artefact of the beam model with a capacity ~ w h max|T| >> P_max.)
 4. push back from E through the jump-to-contact (D, the last stable state before it) to u = 0.
 
 A jump is a dynamic event: detected when a step moves some node by more than
@@ -44,6 +49,7 @@ class Row:
     iterations: int
     residual: float
     solver: str
+    attraction: float = 1.0  # the factor on the law's attraction when solved (0 between jump-off and E)
 
 
 @dataclass
@@ -118,10 +124,12 @@ class Pulloff:
                 return None
             raise NotConverged(f"{res.method} failed at clamp displacement {z:.4f} nm ({branch}): {res.message}")
         P, adhered, front, gap = self.measure(res.state)
+        attraction = float(self.sp.adhesion.params.attraction.numpy()[0])
         if self._bar is not None:
             self._bar.update(1)
             self._bar.set_postfix_str(f"{branch} z={z:8.2f} nm P={P:7.3f} nN it={res.iterations}")
-        return Row(z, P, branch, res.state, adhered, front, gap, res.iterations, res.max_residual, res.method)
+        return Row(z, P, branch, res.state, adhered, front, gap, res.iterations, res.max_residual, res.method,
+                   attraction)
 
     def _moved(self, a: Row, b: Row) -> float:
         return float(np.abs(b.state.positions() - a.state.positions()).max())
@@ -147,11 +155,11 @@ class Pulloff:
 
     # ------------------------------------------------------------------ a branch with jumps
     def advance(self, rows: list[Row], z_to: float, dz: float, branch: str, jump_label: str, after: str,
-                stop=None) -> tuple[list[Row], int | None]:
+                stop=None, on_jump=None) -> tuple[list[Row], int | None]:
         """Step from rows[-1] towards z_to by dz; at the first jump locate it and record the pair
         (last stable row, jump marker, first row after it); then continue with branch ``after``.
-        ``stop(row)`` may end the walk early. Returns (rows, index of the last stable row before
-        the jump, or None)."""
+        ``stop(row)`` may end the walk early; ``on_jump()`` runs before the state after the jump is
+        solved. Returns (rows, index of the last stable row before the jump, or None)."""
         last, prev = rows[-1], (rows[-2] if len(rows) > 1 and rows[-2].branch == rows[-1].branch else None)
         sgn = np.sign(z_to - last.z)
         jump_at = None
@@ -174,7 +182,10 @@ class Pulloff:
                 if rows[-1] is not lo:
                     rows.append(lo)
                 jump_at = len(rows) - 1
-                rows.append(Row(lo.z, lo.P, jump_label, lo.state, lo.adhered, lo.front, lo.min_gap, 0, 0.0, "jump"))
+                rows.append(Row(lo.z, lo.P, jump_label, lo.state, lo.adhered, lo.front, lo.min_gap, 0, 0.0, "jump",
+                                lo.attraction))
+                if on_jump is not None:
+                    on_jump()
                 after_row = self.solve(z_hi, new.state, after)  # first equilibrium past the jump
                 rows.append(after_row)
                 branch, last, prev = after, after_row, None
@@ -210,10 +221,14 @@ class Pulloff:
             out += rows[1:]
             labels["A"] = len(out) - 1
             rows[-1] = _relabel(rows[-1], "A-C")
+            adh = self.sp.adhesion
             rows, c = self.advance([rows[-1]], z_B + cfg.max_pull, cfg.du, "A-C", "jump-off", "C-E",
-                                   stop=lambda r: r.branch == "C-E" and r.min_gap > cfg.release_gap)
+                                   stop=lambda r: r.branch == "C-E" and r.min_gap > cfg.release_gap,
+                                   on_jump=lambda: adh.set_attraction(0.0))
+            adh.set_attraction(1.0)
             if c is None or rows[-1].min_gap <= cfg.release_gap:
                 raise NotConverged(f"no jump-off and release within u = {cfg.max_pull} nm of state B")
+            rows.append(self.solve(rows[-1].z, rows[-1].state, "C-E"))  # E with the full law again
             base = len(out)
             out += rows[1:]
             labels["C"] = base + c - 1
@@ -252,4 +267,66 @@ class Pulloff:
 
 def _relabel(row: Row, branch: str) -> Row:
     return Row(row.z, row.P, branch, row.state, row.adhered, row.front, row.min_gap, row.iterations, row.residual,
-               row.solver)
+               row.solver, row.attraction)
+
+
+STABLE = ("approach", "B", "B-A", "A-C", "C-E", "E-D", "D-B")
+
+
+def summary(result: PulloffResult, spatula) -> dict:
+    """The numbers the paper reports (section 5), from a pull-off result."""
+    rows, lab, p = result.rows, result.labels, spatula.params
+    pull = [r for r in rows if r.branch == "A-C"]
+    i_max = int(np.argmax([r.P for r in pull]))
+    P_max = pull[i_max].P
+    # release: beyond this displacement the pull never again sees |P| above 1 % of P_max
+    after = [r for r in rows if r.branch in ("A-C", "C-E")]
+    loud = [result.u(r) for r in after if abs(r.P) > 0.01 * P_max]
+    out = {
+        "P_max_nN": P_max,
+        "u_at_P_max_nm": result.u(pull[i_max]),
+        "u_jump_off_nm": result.u(rows[lab["C"]]),
+        "u_release_nm": max(loud),
+        "u_free_nm": result.u(rows[lab["E"]]),
+        "u_jump_to_contact_nm": result.u(rows[lab["D"]]) if "D" in lab else None,
+        "H_sp_nm": result.H_sp,
+        "pad_area_um2": p.pad_area_um2(),
+        "rigid_pulloff_uN": p.rigid_pulloff_uN(),
+        "n_elements": p.n_pad + p.n_shaft,
+        "n_pad_elements": p.n_pad,
+        "adhesion": p.adhesion,
+        "quadrature": p.quadrature,
+        "n_rows": len(rows),
+        "iterations_total": int(sum(r.iterations for r in rows)),
+    }
+    out["states"] = {k: {"u_nm": result.u(rows[i]), "P_nN": rows[i].P} for k, i in sorted(lab.items())}
+    return out
+
+
+def csv_rows(result: PulloffResult) -> list[dict]:
+    """One row per recorded equilibrium (or jump marker): what it is, where, and how it was solved."""
+    return [{"u_nm": result.u(r), "P_nN": r.P, "branch": r.branch, "clamp_height_nm": result.H_sp + result.u(r),
+             "adhered_nm": r.adhered, "front_S_nm": r.front, "min_gap_nm": r.min_gap, "iterations": r.iterations,
+             "residual": r.residual, "solver": r.solver} for r in result.rows]
+
+
+def newton_check(result: PulloffResult, newton, adhesion) -> np.ndarray:
+    """Recompute every recorded equilibrium of the stable branches with ``newton`` (warm-started
+    from the relaxation's state at the same clamp displacement and with the same attraction
+    factor); returns rows of (u_nm, P_relax_nN, P_newton_nN). Raises NotConverged where Newton fails."""
+    ctl = newton.scene.model.control()
+    out = []
+    try:
+        for r in result.rows:
+            if r.branch not in STABLE or r.branch == "approach":
+                continue
+            adhesion.set_attraction(r.attraction)
+            ctl.set_displacement((0.0, 0.0, r.z))
+            res = newton.solve(r.state, ctl)
+            if not res.converged:
+                raise NotConverged(f"Newton failed at u = {result.u(r):.3f} nm ({r.branch}): {res.message}")
+            (R, _), = newton.scene.reactions(res.state, ctl)
+            out.append((result.u(r), r.P, float(R[0, 2])))
+    finally:
+        adhesion.set_attraction(1.0)
+    return np.array(out)

@@ -85,6 +85,17 @@ class Scene:
                     "(or three non-collinear nodes)")
 
     # ------------------------------------------------------------------ evaluation
+    def state(self):
+        """The model's reference state with the arrays the effects keep in ``aux``."""
+        st = self.model.state()
+        for e in self.effects:
+            e.init_state(st)
+        return st
+
+    def update_events(self, state) -> int:
+        """Let every effect switch its discrete states at a converged ``state``; how many switched."""
+        return sum(e.update_events(state) for e in self.effects)
+
     def apply_constraints(self, state, control) -> None:
         for c in self.constraints:
             c.apply(state, control)
@@ -114,13 +125,15 @@ class Scene:
     def roundoff_floor(self) -> float:
         """Estimated residual measure that round-off alone produces at equilibrium: a position
         error of eps |x| on an edge of length L0 gives a strain eps |x|/L0 and a force
-        eps |x| C_s/L0 (nN); a rotation error eps gives a moment eps C_b/l (aJ)."""
+        eps |x| C_s/L0 (nN); a rotation error eps gives a moment eps C_b/l (aJ); effects add their
+        own (``Effect.roundoff_floor``)."""
         h = self.model.host
         eps = float(np.finfo(self.model.types.np).eps)
         xmax = max(float(np.abs(h["node_X0"]).max()), self.length_scale)
         f = float((h["edge_Cs"].max(axis=1) * xmax / h["edge_L0"]).max()) / self.force_scale
         mom = float((h["hinge_Cb"].max(axis=1) / h["hinge_ell"]).max()) if self.model.n_hinges else 0.0
-        return eps * max(f, mom / (self.force_scale * self.length_scale))
+        effects = max([e.roundoff_floor() for e in self.effects], default=0.0) / self.force_scale
+        return max(eps * max(f, mom / (self.force_scale * self.length_scale)), effects)
 
     def energy(self, state, control) -> np.ndarray:
         """Total energy per copy (aJ) of the effects that have one."""

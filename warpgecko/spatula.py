@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from .effects.adhesion import VARIANTS, PadAdhesion
+from .effects.adhesion import QUADRATURES, VARIANTS, PadAdhesion
 from .effects.clamp import Clamp
 from .effects.elasticity import Elasticity
 from .lennard_jones import max_attraction
@@ -49,6 +49,7 @@ class SpatulaParams:
     n_shaft: int = 35
     n_gauss: int = 2
     adhesion: str = "paper"
+    quadrature: str = "exact"
     initial_gap: float = 10.0
 
     def __post_init__(self):
@@ -67,6 +68,7 @@ class SpatulaParams:
         positive_int("n_shaft (shaft elements)", self.n_shaft)
         in_range("n_gauss (quadrature points per pad element)", self.n_gauss, 0, 6)
         choice("adhesion", self.adhesion, VARIANTS)
+        choice("quadrature", self.quadrature, QUADRATURES)
 
     def with_(self, **kw) -> "SpatulaParams":
         return replace(self, **kw)
@@ -155,7 +157,7 @@ def build_spatula(params: SpatulaParams | None = None, copies: int = 1, dtype="f
     S = p.node_S()
     pad_edges = np.concatenate([np.arange(p.n_pad) + c * net.n_edges for c in range(copies)])
     edge_S = np.tile(np.column_stack([S[:p.n_pad], S[1:p.n_pad + 1]]), (copies, 1))
-    adh = PadAdhesion(model, pad_edges, edge_S, p.width, p.h, p.A_H, p.r0, p.adhesion, p.n_gauss)
+    adh = PadAdhesion(model, pad_edges, edge_S, p.width, p.h, p.A_H, p.r0, p.adhesion, p.quadrature, p.n_gauss)
     clamp_nodes = np.arange(copies) * nn + nn - 1
     clamp = Clamp(model, nodes=clamp_nodes, frames=np.arange(copies) * nf + bf)
     scene = Scene(model, [Elasticity(model), adh], [clamp], force_scale=1.0, length_scale=p.L_sp)

@@ -17,6 +17,8 @@ from ..validation import choice, positive
 from .base import Effect, Stencil
 
 VARIANTS = ("paper", "consistent")
+#: exact: closed-form integral over each element's volume (midpoint width); gauss: n points along S
+QUADRATURES = ("exact", "gauss")
 #: equilibrium gap of the LJ traction, T(d_eq) = 0: d_eq = 15^(-1/6) r0
 D_EQ_FACTOR = 15.0 ** (-1.0 / 6.0)
 
@@ -29,28 +31,32 @@ def gauss_points(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 class PadAdhesion(Effect):
     """Adhesion of the pad ``edges``; ``width(S)`` (nm) gives the pad width at reference arc length
-    S, ``edge_S`` the (S_i, S_j) of each edge; h (nm), A_H (aJ), r0 (nm)."""
+    S, ``edge_S`` the (S_i, S_j) of each edge; h (nm), A_H (aJ), r0 (nm). ``quadrature``: 'exact'
+    (the element's volume integral in closed form, with the width at the element midpoint) or
+    'gauss' (``n_gauss`` points per element, as in the paper)."""
 
     def __init__(self, model, edges, edge_S, width, h: float, A_H: float = 0.1, r0: float = 0.4,
-                 variant: str = "paper", n_gauss: int = 2, d_c: float | None = None):
+                 variant: str = "paper", quadrature: str = "exact", n_gauss: int = 2, d_c: float | None = None):
         super().__init__(model)
         self.variant = choice("adhesion variant", variant, VARIANTS)
+        self.quadrature = choice("adhesion quadrature", quadrature, QUADRATURES)
         h = float(positive("h (pad thickness, nm)", h))
         A_H = float(positive("A_H (Hamaker constant, aJ)", A_H))
         r0 = float(positive("r0 (LJ equilibrium spacing, nm)", r0))
         d_c = 0.5 * D_EQ_FACTOR * r0 if d_c is None else float(positive("d_c (regularisation distance, nm)", d_c))
         edges = np.asarray(edges, dtype=np.int64)
         S = np.asarray(edge_S, dtype=float).reshape(len(edges), 2)
-        xi, wg = gauss_points(int(n_gauss))
+        xi, wg = gauss_points(int(n_gauss)) if self.quadrature == "gauss" else (np.array([0.5]), np.array([1.0]))
         Sg = S[:, :1] + xi[None, :] * (S[:, 1:] - S[:, :1])
         omega = np.asarray(width(Sg), dtype=float) * wg[None, :] * np.abs(S[:, 1:] - S[:, :1])
         positive("pad width w(S) at the quadrature points (nm)", omega)
-        self.K = adhesion(model.dtype, self.variant == "consistent")
+        self.K = adhesion(model.dtype, self.variant == "consistent", self.quadrature == "exact")
         t, dev, n = model.types, model.device, len(edges)
         p = self.K.PadParams()
         p.a = wp.full(n, model.dtype(A_H / (2.0 * np.pi * r0**3)), dtype=model.dtype, device=dev)
         p.r0 = wp.full(n, model.dtype(r0), dtype=model.dtype, device=dev)
         p.d_c = wp.full(n, model.dtype(d_c), dtype=model.dtype, device=dev)
+        p.attraction = wp.ones(n, dtype=model.dtype, device=dev)
         p.h = wp.full(n, model.dtype(h), dtype=model.dtype, device=dev)
         p.xi = wp.array(np.broadcast_to(xi, (n, len(xi))).astype(t.np), dtype=model.dtype, device=dev)
         p.omega = wp.array(omega.astype(t.np), dtype=model.dtype, device=dev)
@@ -64,12 +70,26 @@ class PadAdhesion(Effect):
     def stencils(self) -> list[Stencil]:
         return [self._stencil]
 
+    def roundoff_floor(self) -> float:
+        """The closed-form element integrals divide differences by (dz/d)^2 near the Taylor switch
+        (TAYLOR = 1e-3), which amplifies round-off; measured on adhered pads: ~60 eps of the
+        element's capacity max|T| x area; estimated as 1e4 eps of it."""
+        from ..lennard_jones import max_attraction
+
+        area = float(np.sum(self.params.omega.numpy(), axis=1).max())
+        return 1e4 * float(np.finfo(self.model.types.np).eps) * max_attraction(self.A_H, self.r0)[0] * area
+
+    def set_attraction(self, factor: float) -> None:
+        """Scale the attractive part of the law (1: the paper's law; 0: repulsive wall only, for a
+        pad treated as released after a jump-off)."""
+        self.params.attraction.fill_(self.model.dtype(float(factor)))
+
     def energy(self, state, control):
         return super().energy(state, control) if self.variant == "consistent" else None
 
     def pad_state(self, state) -> tuple[np.ndarray, np.ndarray]:
-        """Bottom-face gap r1 (nm) and traction T_c (GPa, > 0 repulsive) at every quadrature point,
-        arrays (n_edges, n_gauss) ordered like ``edges``."""
+        """Lowest bottom-face gap (nm) and normal traction (GPa, > 0 repulsive) per element ('exact')
+        or Gauss point, arrays (n_edges, n_points) ordered like ``edges``; ``quad_S`` holds their S."""
         m = self.model
         wp.launch(self.K.pad_state, dim=len(self.edges), device=m.device,
                   inputs=[self.params, self._stencil.items, m.edge_i, m.edge_j, m.edge_frame, state.x, state.q,

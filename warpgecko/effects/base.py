@@ -25,8 +25,9 @@ class Stencil:
     indices), evaluated by ``func(params, s, ...)``. ``columns``: the local blocks whose columns the
     tangent keeps (None = all; an effect with an approximate tangent drops some)."""
 
-    def __init__(self, model, shape: str, func, params, items, columns=None):
+    def __init__(self, model, shape: str, func, params, items, columns=None, state_fields=None):
         self.model = model
+        self.state_fields = dict(state_fields or {})  # params field -> State.aux key, bound per launch
         self.shape = shape
         self.params = params
         self.items = wp.array(np.asarray(items, dtype=np.int32), dtype=wp.int32, device=model.device)
@@ -36,7 +37,13 @@ class Stencil:
         self.columns = columns
         self._work = None
 
+    def bind(self, state) -> None:
+        """Point the params' state-owned fields at ``state.aux`` (e.g. each seta tip's branch)."""
+        for name, key in self.state_fields.items():
+            setattr(self.params, name, state.aux[key])
+
     def launch_forces(self, state, f, tau) -> None:
+        self.bind(state)
         if self.n:
             wp.launch(self.k.forces, dim=self.n, device=self.model.device,
                       inputs=[self.model.topology, self.params, self.items, state.x, state.q, f, tau])
@@ -60,6 +67,7 @@ class Stencil:
         return self._work
 
     def _local_args(self, state):
+        self.bind(state)
         w = self._workspace()
         return ([self.model.topology, self.params, self.items, state.x, state.q, *w["d"]], [w["W"], *w["g"]])
 
@@ -111,6 +119,19 @@ class Effect:
 
     def stencils(self) -> list[Stencil]:
         return []
+
+    def init_state(self, state) -> None:
+        """Add the arrays this effect keeps in ``state.aux`` (none by default)."""
+
+    def update_events(self, state) -> int:
+        """After a converged solve: switch discrete states (e.g. a tip's attach/release branch);
+        returns how many switched (0 by default)."""
+        return 0
+
+    def roundoff_floor(self) -> float:
+        """Largest force (nN) that round-off alone can leave in this effect's terms at equilibrium
+        (0: negligible beside the rod's own); see Scene.roundoff_floor."""
+        return 0.0
 
     def apply(self, state, control, f, tau) -> None:
         """Add this effect's generalized forces at ``state`` to f (nN) and tau (aJ)."""

@@ -1,0 +1,105 @@
+"""The spatula law P(u) at the seta tips (paper eqs. 30-31), one node stencil per tip.
+
+u = z - z_ref (nm): the tip's height above its reference (state B of the spatula, P = 0). The tip
+node feels f = -P(u) e_z (nN; P > 0 pulls it towards the substrate) with energy W(u) = int P du
+(aJ), so f = -dW/dz; its stiffness P'(u) e_z (x) e_z (eq. 31) is the exact derivative. Each tip is
+on one branch (state 0: attached A-B-C, state 1: released D-E); ``tip_events`` switches it after a
+converged solve: attached beyond u_C -> released, released below u_D -> attached.
+
+Each branch is a polynomial in x = (2u - lo - hi)/(hi - lo) (coefficients of P and of its integral
+W, which the host prepares, 10 per piece: degree <= 8 plus the integral), continued linearly (P) and
+quadratically (W) outside the fitted ranges; pieces: 0 = A-B, 1 = B-C, 2 = D-E.
+"""
+import functools
+from types import SimpleNamespace
+
+import warp as wp
+
+from .precision import module_name, types
+
+N_COEF = 10
+
+
+@functools.cache
+def tip_law(dtype) -> SimpleNamespace:
+    vec3 = types(dtype).vec3
+
+    @wp.struct
+    class TipParams:
+        law: wp.array(dtype=wp.int32)  # per tip: which law
+        z_ref: wp.array(dtype=dtype)  # per tip, nm
+        state: wp.array(dtype=wp.int32)  # per tip: 0 attached, 1 released (bound to State.aux)
+        cP: wp.array3d(dtype=dtype)  # [law, piece, N_COEF] P(x), nN
+        cW: wp.array3d(dtype=dtype)  # [law, piece, N_COEF] W(x), aJ
+        lo: wp.array2d(dtype=dtype)  # [law, piece] nm
+        hi: wp.array2d(dtype=dtype)
+        uA: wp.array(dtype=dtype)  # [law] nm
+        uC: wp.array(dtype=dtype)
+        uD: wp.array(dtype=dtype)
+        uE: wp.array(dtype=dtype)
+
+    @wp.func
+    def piece(p: TipParams, k: int, j: int, u: dtype):
+        """(P, dP/du, W) of piece j of law k at u (polynomial, no extension)."""
+        lo = p.lo[k, j]
+        hi = p.hi[k, j]
+        g = dtype(2.0) / (hi - lo)
+        x = (dtype(2.0) * u - lo - hi) / (hi - lo)
+        P = dtype(0.0)
+        dP = dtype(0.0)
+        W = dtype(0.0)
+        for i in range(N_COEF):
+            c = N_COEF - 1 - i
+            dP = dP * x + P
+            P = P * x + p.cP[k, j, c]
+            W = W * x + p.cW[k, j, c]
+        return P, dP * g, W
+
+    @wp.func
+    def extended(p: TipParams, k: int, j: int, u: dtype, u0: dtype):
+        """Piece j continued beyond its end u0: P linear, W quadratic."""
+        P0, d0, W0 = piece(p, k, j, u0)
+        e = u - u0
+        return P0 + d0 * e, W0 + P0 * e + dtype(0.5) * d0 * e * e
+
+    @wp.func
+    def law_at(p: TipParams, k: int, released: int, u: dtype):
+        """(P, W) of law k on its branch at u."""
+        P = dtype(0.0)
+        W = dtype(0.0)
+        if released == 0:
+            if u < p.uA[k]:
+                P, W = extended(p, k, 0, u, p.uA[k])
+            elif u <= dtype(0.0):
+                P, dP, W = piece(p, k, 0, u)
+            elif u <= p.uC[k]:
+                P, dP, W = piece(p, k, 1, u)
+            else:
+                P, W = extended(p, k, 1, u, p.uC[k])
+        else:
+            if u < p.uD[k]:
+                P, W = extended(p, k, 2, u, p.uD[k])
+            elif u <= p.uE[k]:
+                P, dP, W = piece(p, k, 2, u)
+        return P, W
+
+    @wp.func
+    def tip_force(p: TipParams, s: int, x: vec3):
+        """Energy (aJ) and force (nN) of tip s."""
+        P, W = law_at(p, p.law[s], p.state[s], x[2] - p.z_ref[s])
+        return W, vec3(dtype(0.0), dtype(0.0), -P)
+
+    @wp.kernel(enable_backward=False, module=module_name(__name__, dtype))
+    def tip_events(p: TipParams, items: wp.array(dtype=wp.int32), x: wp.array(dtype=vec3),
+                   switched: wp.array(dtype=wp.int32)):
+        s = wp.tid()
+        k = p.law[s]
+        u = x[items[s]][2] - p.z_ref[s]
+        if p.state[s] == 0 and u > p.uC[k]:
+            p.state[s] = 1
+            wp.atomic_add(switched, 0, 1)
+        elif p.state[s] == 1 and u < p.uD[k]:
+            p.state[s] = 0
+            wp.atomic_add(switched, 0, 1)
+
+    return SimpleNamespace(TipParams=TipParams, tip_force=tip_force, tip_events=tip_events, N_COEF=N_COEF)

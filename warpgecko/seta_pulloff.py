@@ -1,0 +1,164 @@
+"""The seta pull-off (paper section 6, Figs. 8-11): the seta's top is clamped and pulled normal to
+the substrate; each of the 256 tips carries the spatula law P(u) with its hysteresis.
+
+At every displacement step the static equilibrium is solved with the tips' branches fixed; then
+every tip pulled past C is released onto D-E (and every released tip pushed below D re-attaches)
+and the equilibrium is solved again, until no tip switches. A release that overloads its
+neighbours thus cascades within the step, each intermediate equilibrium recorded as a 'cascade'
+row; the final jump-off is such a cascade, followed by relaxation with its artificial viscosity
+(the paper's treatment). P is the clamp's reaction along +z (nN, positive pulling); u the
+clamp's displacement (nm).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from .effects.clamp import Clamp
+from .effects.elasticity import Elasticity
+from .effects.tip_law import TipLawEffect
+from .scene import Scene
+from .seta import Seta, SetaParams, build_seta
+from .solvers.result import NotConverged
+from .tip_law import TipLaw
+from .validation import positive
+
+
+@dataclass
+class SetaScene:
+    seta: Seta
+    scene: Scene
+    tips: TipLawEffect
+    clamp: Clamp
+
+    @property
+    def model(self):
+        return self.scene.model
+
+
+def build_seta_scene(params: SetaParams, law: TipLaw, copies: int = 1, dtype="float64", device=None) -> SetaScene:
+    """Seta with elasticity, the tip law at its 256 tips (u measured from the reference tips at
+    Z = 0, the spatula's state B) and the clamp at the top node and cross-section."""
+    seta = build_seta(params, copies=copies, dtype=dtype, device=device)
+    m = seta.model
+    tips = TipLawEffect(m, seta.tip_nodes.ravel(), [law])
+    clamp = Clamp(m, nodes=seta.top_nodes, frames=seta.top_frames)
+    scale = max(abs(law.P_max_nN), 1.0)
+    scene = Scene(m, [Elasticity(m), tips], [clamp], force_scale=scale, length_scale=params.H0)
+    return SetaScene(seta, scene, tips, clamp)
+
+
+@dataclass
+class SetaRow:
+    u: float  # nm
+    P: float  # nN
+    n_attached: int
+    branch: str  # 'pull' (the equilibrium of the step) or 'cascade' (before more tips switched)
+    state: object
+    iterations: int
+    residual: float
+    switched: int  # tips that switched after this equilibrium
+
+
+@dataclass
+class SetaConfig:
+    du: float = 20.0  # nm
+    u_max: float = 10000.0  # nm
+    steps_after_release: int = 2
+    max_cascade: int = 2000
+
+    def __post_init__(self):
+        positive("du (nm)", self.du)
+        positive("u_max (nm)", self.u_max)
+
+
+@dataclass
+class SetaResult:
+    rows: list[SetaRow]
+    wall_s: float
+
+    def pull_rows(self) -> list[SetaRow]:
+        return [r for r in self.rows if r.branch == "pull"]
+
+
+class SetaPulloff:
+    def __init__(self, ss: SetaScene, solver, config: SetaConfig | None = None, progress=True):
+        self.ss, self.solver, self.cfg = ss, solver, config or SetaConfig()
+        self.ctl = ss.model.control()
+        self.progress = progress
+
+    def _P(self, state) -> float:
+        (R, _), = self.ss.scene.reactions(state, self.ctl)
+        return float(R[0, 2])
+
+    def step(self, u: float, state, rows: list[SetaRow]):
+        """Equilibrium at u with the event loop; appends the rows, returns the final state."""
+        self.ctl.set_displacement((0.0, 0.0, u))
+        for _ in range(self.cfg.max_cascade):
+            res = self.solver.solve(state, self.ctl)
+            if not res.converged:
+                raise NotConverged(f"{res.method} failed at u = {u:.3f} nm: {res.message}")
+            state = res.state
+            n_att = int(self.ss.tips.attached(state).sum())
+            P = self._P(state)
+            switched = self.ss.scene.update_events(state)
+            rows.append(SetaRow(u, P, n_att, "cascade" if switched else "pull", state.copy() if switched else state,
+                                res.iterations, res.max_residual, switched))
+            if switched == 0:
+                return state
+        raise NotConverged(f"tip releases did not settle within {self.cfg.max_cascade} solves at u = {u:.3f} nm")
+
+    def run(self, state=None) -> SetaResult:
+        t0 = time.perf_counter()
+        state = self.ss.scene.state() if state is None else state
+        rows: list[SetaRow] = []
+        bar = tqdm(desc="seta pull-off", unit="step", disable=not self.progress,
+                   total=int(np.ceil(self.cfg.u_max / self.cfg.du)) + 1)
+        u, after = 0.0, 0
+        try:
+            state = self.step(u, state, rows)
+            while u < self.cfg.u_max and after <= self.cfg.steps_after_release:
+                u += self.cfg.du
+                state = self.step(u, state, rows)
+                last = rows[-1]
+                after += last.n_attached == 0
+                bar.update(1)
+                bar.set_postfix_str(f"u={u / 1000:7.3f} um P={last.P / 1000:7.4f} uN attached={last.n_attached}")
+        finally:
+            bar.close()
+        if rows[-1].n_attached:
+            raise NotConverged(f"{rows[-1].n_attached} tips still attached at u_max = {self.cfg.u_max} nm")
+        return SetaResult(rows, time.perf_counter() - t0)
+
+
+def summary(result: SetaResult, ss: SetaScene, law: TipLaw) -> dict:
+    pull = result.pull_rows()
+    i = int(np.argmax([r.P for r in pull]))
+    rep = ss.seta.report
+    n_tips = int(ss.seta.tip_nodes.shape[1])
+    first_release = next((r.u for r in result.rows if r.n_attached < n_tips or r.switched), None)
+    return {
+        "P_max_uN": pull[i].P * 1e-3,
+        "u_at_P_max_um": pull[i].u * 1e-3,
+        "n_tips": n_tips,
+        "n_attached_at_P_max": pull[i].n_attached,
+        "u_first_release_um": None if first_release is None else first_release * 1e-3,
+        "u_all_released_um": next(r.u for r in pull if r.n_attached == 0) * 1e-3,
+        "upper_bound_uN": n_tips * law.P_max_nN * 1e-3,
+        "spatula_P_max_nN": law.P_max_nN,
+        "L_se_um": rep["L_se_um"],
+        "L_se_3d_um": rep["L_se_3d_um"],
+        "L_sh_um": rep["L_sh_um"],
+        "n_branches": rep["n_branches"],
+        "n_elements": rep["n_elements"],
+        "n_rows": len(result.rows),
+        "iterations_total": int(sum(r.iterations for r in result.rows)),
+    }
+
+
+def csv_rows(result: SetaResult) -> list[dict]:
+    return [{"u_um": r.u * 1e-3, "P_uN": r.P * 1e-3, "n_attached": r.n_attached, "branch": r.branch,
+             "switched": r.switched, "iterations": r.iterations, "residual": r.residual} for r in result.rows]

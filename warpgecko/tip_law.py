@@ -1,0 +1,129 @@
+"""The spatula's load-displacement law P(u), fitted for use at the seta tips (paper section 6).
+
+Branches (u in nm, P in nN, positive P pulls the tip towards the substrate):
+
+* attached: a degree-4 least-squares polynomial on A-B (u_A <= u <= 0) and a degree-8 one on B-C
+  (0 <= u <= u_C); both vanish at B (u = 0, P = 0 by the definition of B), so the law is
+  continuous there; continued linearly beyond A and beyond C (the seta's event loop releases a tip
+  pulled past C);
+* released: a degree-8 polynomial on D-E (u_D <= u <= u_E) that vanishes at E, and P = 0 beyond
+  E; continued linearly below D (a tip pushed past D re-attaches).
+
+Fits use ``numpy.polynomial.Polynomial.fit`` (least squares on a scaled domain; Demmel 1997).
+The law and its derivative are exact polynomials, so P'(u) (eq. 31) is available in closed form.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.polynomial import Polynomial
+
+DEGREES = {"AB": 4, "BC": 8, "DE": 8}
+
+
+def _fit_through(u, P, u0, degree):
+    """Least-squares polynomial of ``degree`` with P(u0) = 0: P = (u - u0) q(u)."""
+    u, P = np.asarray(u, float), np.asarray(P, float)
+    keep = np.abs(u - u0) > 1e-9
+    lo, hi = float(min(u.min(), u0)), float(max(u.max(), u0))
+    x = (2 * u[keep] - lo - hi) / (hi - lo)
+    x0 = (2 * u0 - lo - hi) / (hi - lo)
+    q = Polynomial.fit(x, P[keep] / (x - x0), degree - 1, domain=[-1, 1], window=[-1, 1])
+    p = Polynomial([-x0, 1.0]) * q
+    # back to u: P(u) = p((2u - lo - hi)/(hi - lo))
+    return p, (lo, hi)
+
+
+@dataclass
+class TipLaw:
+    """P(u) of one spatula with its states; coefficients in the scaled variables of each fit."""
+
+    u_A: float
+    u_C: float
+    u_D: float
+    u_E: float
+    coef: dict  # branch -> list of coefficients of p(x), x = (2u - lo - hi)/(hi - lo)
+    domain: dict  # branch -> (lo, hi), nm
+    fit_error_nN: dict = field(default_factory=dict)  # branch -> largest |P_fit - P_data|
+    P_max_nN: float = 0.0
+
+    # ------------------------------------------------------------------ fitting
+    @staticmethod
+    def fit(ab, bc, de, u_A, u_C, u_D, u_E) -> "TipLaw":
+        """Fit from (u, P) samples of the three branches (arrays of shape (n, 2))."""
+        coef, dom, err = {}, {}, {}
+        for name, data, u0 in (("AB", ab, 0.0), ("BC", bc, 0.0), ("DE", de, u_E)):
+            data = np.asarray(data, float)
+            if len(data) < DEGREES[name] + 1:
+                raise ValueError(f"tip-law branch {name} needs at least {DEGREES[name] + 1} samples; got {len(data)}")
+            p, (lo, hi) = _fit_through(data[:, 0], data[:, 1], u0, DEGREES[name])
+            coef[name], dom[name] = [float(c) for c in p.coef], (lo, hi)
+        law = TipLaw(float(u_A), float(u_C), float(u_D), float(u_E), coef, dom)
+        for name, data in (("AB", ab), ("BC", bc), ("DE", de)):
+            data = np.asarray(data, float)
+            err[name] = float(np.abs(law.branch(name, data[:, 0])[0] - data[:, 1]).max())
+        law.fit_error_nN = err
+        law.P_max_nN = float(np.max(np.asarray(bc)[:, 1]))
+        return law
+
+    @staticmethod
+    def from_pulloff(result) -> "TipLaw":
+        """Fit the branches of a ``warpgecko.pulloff.PulloffResult``: A-B and B-C from the pull,
+        D-E from the push back."""
+        rows, lab = result.rows, result.labels
+        pull = [(result.u(r), r.P) for r in rows if r.branch == "A-C"]
+        ab = [x for x in pull if x[0] <= 0.0]
+        bc = [x for x in pull if x[0] >= 0.0]
+        u_D, u_E = result.u(rows[lab["D"]]), result.u(rows[lab["E"]])
+        de = [(result.u(r), r.P) for r in rows if r.branch == "E-D" and u_D <= result.u(r) <= u_E]
+        return TipLaw.fit(ab, bc, de, result.u(rows[lab["A"]]), result.u(rows[lab["C"]]), u_D, u_E)
+
+    # ------------------------------------------------------------------ evaluation
+    def branch(self, name, u):
+        """(P, dP/du) of one fitted polynomial at u (nm)."""
+        lo, hi = self.domain[name]
+        p = Polynomial(self.coef[name])
+        x = (2 * np.asarray(u, float) - lo - hi) / (hi - lo)
+        return p(x), p.deriv()(x) * 2.0 / (hi - lo)
+
+    def attached(self, u):
+        """(P, dP/du) on the attached branch A-B-C, linear beyond A and C."""
+        u = np.asarray(u, float)
+        PA, dA = self.branch("AB", self.u_A)
+        PC, dC = self.branch("BC", self.u_C)
+        ab, dab = self.branch("AB", np.clip(u, self.u_A, 0.0))
+        bc, dbc = self.branch("BC", np.clip(u, 0.0, self.u_C))
+        P = np.where(u < self.u_A, PA + dA * (u - self.u_A),
+                     np.where(u <= 0.0, ab, np.where(u <= self.u_C, bc, PC + dC * (u - self.u_C))))
+        dP = np.where(u < self.u_A, dA, np.where(u <= 0.0, dab, np.where(u <= self.u_C, dbc, dC)))
+        return P, dP
+
+    def released(self, u):
+        """(P, dP/du) on the released branch: D-E, zero beyond E, linear below D."""
+        u = np.asarray(u, float)
+        PD, dD = self.branch("DE", self.u_D)
+        de, dde = self.branch("DE", np.clip(u, self.u_D, self.u_E))
+        P = np.where(u < self.u_D, PD + dD * (u - self.u_D), np.where(u <= self.u_E, de, 0.0))
+        dP = np.where(u < self.u_D, dD, np.where(u <= self.u_E, dde, 0.0))
+        return P, dP
+
+    # ------------------------------------------------------------------ storage
+    def to_dict(self) -> dict:
+        return {"u_A_nm": self.u_A, "u_C_nm": self.u_C, "u_D_nm": self.u_D, "u_E_nm": self.u_E,
+                "coef": self.coef, "domain_nm": {k: list(v) for k, v in self.domain.items()},
+                "degrees": DEGREES, "fit_error_nN": self.fit_error_nN, "P_max_nN": self.P_max_nN,
+                "variable": "x = (2 u - lo - hi)/(hi - lo) on each branch's domain (lo, hi); P in nN, u in nm"}
+
+    @staticmethod
+    def from_dict(d: dict) -> "TipLaw":
+        return TipLaw(d["u_A_nm"], d["u_C_nm"], d["u_D_nm"], d["u_E_nm"], {k: list(v) for k, v in d["coef"].items()},
+                      {k: tuple(v) for k, v in d["domain_nm"].items()}, dict(d.get("fit_error_nN", {})),
+                      float(d.get("P_max_nN", 0.0)))
+
+    @staticmethod
+    def load(path) -> "TipLaw":
+        with open(path) as fh:
+            d = json.load(fh)
+        return TipLaw.from_dict(d["tip_law"] if "tip_law" in d else d)
