@@ -7,8 +7,10 @@ on one branch (state 0: attached A-B-C, state 1: released D-E); ``tip_events`` s
 converged solve: attached beyond u_C -> released, released below u_D -> attached.
 
 Each branch is a polynomial in x = (2u - lo - hi)/(hi - lo) (coefficients of P and of its integral
-W, which the host prepares, 10 per piece: degree <= 8 plus the integral), continued linearly (P) and
-quadratically (W) outside the fitted ranges; pieces: 0 = A-B, 1 = B-C, 2 = D-E.
+W, which the host prepares, 10 per piece: degree <= 8 plus the integral); pieces: 0 = A-B,
+1 = B-C, 2 = D-E. Outside the fitted ranges: linear below A and below D; beyond C the force stays
+at P(u_C) until the event loop releases the tip (a softening extension would create spurious
+equilibria far beyond C); zero beyond E.
 """
 import functools
 from types import SimpleNamespace
@@ -74,8 +76,10 @@ def tip_law(dtype) -> SimpleNamespace:
                 P, dP, W = piece(p, k, 0, u)
             elif u <= p.uC[k]:
                 P, dP, W = piece(p, k, 1, u)
-            else:
-                P, W = extended(p, k, 1, u, p.uC[k])
+            else:  # pulled past C, pending release: the spatula holds P(u_C)
+                PC, dC, WC = piece(p, k, 1, p.uC[k])
+                P = PC
+                W = WC + PC * (u - p.uC[k])
         else:
             if u < p.uD[k]:
                 P, W = extended(p, k, 2, u, p.uD[k])

@@ -113,6 +113,7 @@ def seta_figure(result, ss, picks: dict, path, title: str = "") -> None:
         b3.set_zlabel("z (um)")
         b3.set_title(f"{k}: u = {r.u * 1e-3:.2f} um, {r.n_attached} tips attached")
         b3.view_init(elev=12, azim=-70)
+        b3.set_box_aspect(tuple(np.ptp(x, axis=0) + 1e-9))
     if title:
         fig.suptitle(title)
     fig.tight_layout()

@@ -4,8 +4,8 @@ Branches (u in nm, P in nN, positive P pulls the tip towards the substrate):
 
 * attached: a degree-4 least-squares polynomial on A-B (u_A <= u <= 0) and a degree-8 one on B-C
   (0 <= u <= u_C); both vanish at B (u = 0, P = 0 by the definition of B), so the law is
-  continuous there; continued linearly beyond A and beyond C (the seta's event loop releases a tip
-  pulled past C);
+  continuous there; continued linearly below A, and held at P(u_C) beyond C until the seta's event
+  loop releases the tip;
 * released: a degree-8 polynomial on D-E (u_D <= u <= u_E) that vanishes at E, and P = 0 beyond
   E; continued linearly below D (a tip pushed past D re-attaches).
 
@@ -89,15 +89,16 @@ class TipLaw:
         return p(x), p.deriv()(x) * 2.0 / (hi - lo)
 
     def attached(self, u):
-        """(P, dP/du) on the attached branch A-B-C, linear beyond A and C."""
+        """(P, dP/du) on the attached branch A-B-C: linear below A, P(u_C) beyond C (a tip pulled
+        past C holds that force until the seta's event loop releases it)."""
         u = np.asarray(u, float)
         PA, dA = self.branch("AB", self.u_A)
-        PC, dC = self.branch("BC", self.u_C)
+        PC, _ = self.branch("BC", self.u_C)
         ab, dab = self.branch("AB", np.clip(u, self.u_A, 0.0))
         bc, dbc = self.branch("BC", np.clip(u, 0.0, self.u_C))
         P = np.where(u < self.u_A, PA + dA * (u - self.u_A),
-                     np.where(u <= 0.0, ab, np.where(u <= self.u_C, bc, PC + dC * (u - self.u_C))))
-        dP = np.where(u < self.u_A, dA, np.where(u <= 0.0, dab, np.where(u <= self.u_C, dbc, dC)))
+                     np.where(u <= 0.0, ab, np.where(u <= self.u_C, bc, PC)))
+        dP = np.where(u < self.u_A, dA, np.where(u <= 0.0, dab, np.where(u <= self.u_C, dbc, 0.0)))
         return P, dP
 
     def released(self, u):

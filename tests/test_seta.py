@@ -1,0 +1,53 @@
+"""Seta pull-off with the tip law (paper section 6): relaxation against Newton before the first
+release, and a soft seta pulled through many releases."""
+import numpy as np
+import pytest
+
+from warpgecko import Newton, Relaxation
+from warpgecko.seta import SetaParams
+from warpgecko.seta_pulloff import SetaConfig, SetaPulloff, build_seta_scene
+from warpgecko.tip_law import TipLaw
+from test_tip_law import DATA
+
+
+@pytest.fixture(scope="module")
+def law():
+    return TipLaw.load(DATA)
+
+
+def test_relaxation_and_newton_agree_before_the_first_release(law):
+    ss = build_seta_scene(SetaParams(n_per_branch=2), law, device="cpu")
+    relax, newton = Relaxation(ss.scene, method="viscous", tol=1e-8), Newton(ss.scene)
+    ctl, st = ss.model.control(), ss.scene.state()
+    for u in (300.0, 900.0):
+        ctl.set_displacement((0.0, 0.0, u))
+        r = relax.solve(st, ctl).require()
+        n = newton.solve(r.state, ctl).require()
+        P_r = ss.scene.reactions(r.state, ctl)[0][0][0, 2]
+        P_n = ss.scene.reactions(n.state, ctl)[0][0][0, 2]
+        assert ss.tips.attached(r.state).all() and P_r > 0
+        assert abs(P_r - P_n) <= 1e-4 * abs(P_n)
+        st = r.state
+    # Newton straight from the reference state reaches the same equilibrium
+    cold = newton.solve(ss.scene.state(), ctl).require()
+    assert np.abs(cold.state.positions() - st.positions()).max() < 1e-3
+
+
+def test_soft_seta_pull_through_many_releases_stays_finite(law):
+    ss = build_seta_scene(SetaParams(H_sp=law_H(), n_per_branch=2).soft(), law, device="cpu")
+    relax = Relaxation(ss.scene, method="viscous", tol=1e-6)
+    res = SetaPulloff(ss, relax, SetaConfig(du=3000.0, u_max=40000.0), progress=False).run()
+    pull = res.pull_rows()
+    n_att = [r.n_attached for r in res.rows]
+    assert all(np.isfinite(r.P) and np.isfinite(r.state.positions()).all() for r in res.rows)
+    assert all(b <= a for a, b in zip(n_att, n_att[1:]))  # pulling never re-attaches a tip
+    assert n_att[0] == 256 and n_att[-1] == 0
+    assert max(r.switched for r in res.rows) >= 2  # several tips released within one step
+    assert sum(r.branch == "cascade" for r in res.rows) >= 3
+    assert max(r.residual for r in res.rows) <= 1e-6
+    assert max(r.P for r in pull) > 0
+
+
+def law_H():
+    import json
+    return json.loads(DATA.read_text())["H_sp_nm"]

@@ -1,0 +1,108 @@
+"""The spatula submodel: geometry (section 2.3, table 2), and the pull-off scenario on a coarse
+mesh (paper section 5): states A-E, relaxation against Newton, outputs and the Rerun recording."""
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from warpgecko.spatula import SpatulaParams, build_spatula
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "scenarios" / "spatula_pulloff.py"
+
+
+def test_geometry_matches_the_paper_reading():
+    p = SpatulaParams()
+    assert p.width(0.0) == pytest.approx(150.0)
+    assert p.width(p.r_p) == pytest.approx(p.w_p)
+    assert p.width(p.L_p) == pytest.approx(p.w_s1) and p.width(p.L_sp) == pytest.approx(p.w_s2)
+    assert p.pad_area_um2() == pytest.approx(0.0539, abs=5e-4)  # NOTES: 0.0539 (paper: "about 0.055")
+    assert p.rigid_pulloff_uN() == pytest.approx(6.66, abs=0.05)  # 0.1236 GPa x area (paper: 6.8 uN)
+    rect, circ, mid = p.section(250.0), p.section(400.0), p.section(325.0)
+    assert rect.A == pytest.approx(p.h * p.width(250.0)) and circ.A == pytest.approx(np.pi / 4 * p.width(400.0) ** 2)
+    assert mid.A == pytest.approx(0.5 * (rect.A + circ.A)) and mid.I2 == pytest.approx(0.5 * (rect.I2 + circ.I2))
+    assert rect.I2 == pytest.approx(p.width(250.0) * p.h**3 / 12)  # bending the thin way
+    sp = build_spatula(SpatulaParams(n_pad=30, n_shaft=5), device="cpu")
+    x = sp.model.host["node_X0"]
+    assert x[-1, 2] - x[0, 2] == pytest.approx(1000.0 * np.sin(np.pi / 3))  # straight, inclined by 60 degrees
+    assert x[0, 2] - 0.5 * p.h * np.cos(np.pi / 3) == pytest.approx(p.initial_gap)  # lowest corner above z = 0
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"n_pad": 0}, "n_pad"), ({"alpha_sp_deg": 95.0}, "alpha_sp_deg"), ({"h": -1.0}, "h"),
+    ({"L_p": 1200.0}, "L_p"), ({"adhesion": "glue"}, "adhesion"), ({"E": 0.0}, "E"),
+    ({"r_p": 200.0}, "r_p"), ({"quadrature": "simpson"}, "quadrature"),
+])
+def test_bad_parameters_are_named(kw, match):
+    with pytest.raises(ValueError, match=match):
+        SpatulaParams(**kw)
+
+
+@pytest.fixture(scope="module")
+def coarse_run(tmp_path_factory):
+    """The scenario on a coarse mesh (40 + 8 elements, 5 nm steps), with the Newton check."""
+    out = tmp_path_factory.mktemp("spatula")
+    rrd = out / "spatula.rrd"
+    cmd = [sys.executable, str(SCENARIO), "--out", str(out), "--device", "cpu", "--n-pad", "40", "--n-shaft", "8",
+           "--du", "5", "--quiet", "--newton-check", "--record", str(rrd)]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
+    assert res.returncode == 0, res.stderr[-3000:]
+    return out, rrd, json.loads((out / "spatula_pulloff.json").read_text())
+
+
+def test_pulloff_finds_states_A_to_E(coarse_run):
+    out, _, s = coarse_run
+    st = {k: v["u_nm"] for k, v in s["states"].items()}
+    assert st["A"] == pytest.approx(-50.0) and st["B"] == pytest.approx(0.0)
+    assert st["A"] < st["B"] < st["D"] < st["C"] <= st["E"]
+    assert abs(s["states"]["B"]["P_nN"]) < 1e-2
+    assert s["P_max_nN"] > 0 and s["states"]["C"]["P_nN"] > 0  # the pad holds until the jump-off
+    assert abs(s["states"]["E"]["P_nN"]) < 0.01 * s["P_max_nN"] * 10  # released
+    assert 600.0 < s["H_sp_nm"] < 750.0  # paper: 670 nm
+    assert s["rigid_pulloff_uN"] * 1e3 > 100 * s["P_max_nN"]  # peeling: far below the rigid estimate
+
+
+def test_relaxation_agrees_with_newton_on_the_stable_branches(coarse_run):
+    _, _, s = coarse_run
+    chk = s["newton_check"]
+    assert chk["rows"] > 100
+    assert chk["max_rel_dP"] <= 1e-4
+
+
+def test_outputs_csv_png_and_tip_law(coarse_run):
+    out, _, s = coarse_run
+    rows = list(csv.DictReader(open(out / "spatula_pulloff.csv")))
+    assert len(rows) == s["n_rows"]
+    branches = {r["branch"] for r in rows}
+    assert {"B-A", "A-C", "jump-off", "C-E", "E-D", "jump-to-contact", "D-B"} <= branches
+    assert sum(r["branch"] == "jump-off" for r in rows) == 1
+    assert (out / "spatula_pulloff.png").stat().st_size > 20_000
+    law = s["tip_law"]
+    assert set(law["coef"]) == {"AB", "BC", "DE"} and law["degrees"] == {"AB": 4, "BC": 8, "DE": 8}
+    assert law["u_C_nm"] == pytest.approx(s["states"]["C"]["u_nm"])
+    assert not list(out.glob(".staging-*"))
+
+
+def test_recording_has_the_load_step_timeline(coarse_run):
+    pytest.importorskip("rerun")
+    from warpgecko.recording import read_recording
+
+    out, rrd, s = coarse_run
+    info = read_recording(rrd)
+    assert {"spatula/centreline", "plots/P_nN", "plots/u_nm", "substrate"} <= set(info["entities"])
+    assert info["steps_per_entity"]["spatula/centreline"] == s["n_rows"]
+
+
+@pytest.mark.parametrize("flag", [["--n-pad", "0"], ["--du", "-2"], ["--adhesion", "glue"], ["--device", "tpu"],
+                                  ["--record", "x.txt"]])
+def test_bad_flags_exit_nonzero_and_write_nothing(flag, tmp_path):
+    out = tmp_path / "never"
+    res = subprocess.run([sys.executable, str(SCENARIO), "--out", str(out), "--device", "cpu", *flag],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode != 0
+    assert flag[0].lstrip("-").split("-")[0] in res.stderr or flag[1] in res.stderr
+    assert not out.exists() or not any(out.iterdir())
