@@ -10,7 +10,9 @@ iteration ``slot`` writes slot, reads the two completed slots before it and clea
 whole iteration is one launch and needs no host synchronization. Decisions that need a completed
 reduction (a kinetic-energy peak, the damping coefficient) lag by one iteration.
 
-Residual: max over free nodes of |f|/F_s and over free frames of |tau|/(F_s L_s) (dimensionless).
+Residual: max over free nodes of |f|/F_s and over free frames of |tau|/(F_s L_s) (dimensionless),
+accumulated squared in the slots and compared with tol^2. A non-finite force propagates into the
+copy's kinetic energy or residual sums, which are checked once per iteration per copy.
 Forces f, tau are consumed: after use each is reset to the state-independent part f_const.
 """
 
@@ -67,18 +69,19 @@ def relaxation(dtype) -> SimpleNamespace:
             s.aux1[nxt, tid] = dtype(0.0)
             s.aux2[nxt, tid] = dtype(0.0)
             s.flag[nxt, tid] = 0
-            if s.res[prev, tid] > tol:
+            if s.res[prev, tid] > tol * tol:
                 wp.atomic_add(s.unconverged, slot, 1)
+            sums = s.ke[prev, tid] + s.res[prev, tid] + s.aux0[prev, tid] + s.aux1[prev, tid] + s.aux2[prev, tid]
+            if not wp.isfinite(sums):  # a non-finite force reaches the copy's sums
+                s.bad[tid] = 1
+                s.bad_any[0] = 1
         if tid == 0:
             s.unconverged[nxt] = 0
 
     @wp.func
     def measure(s: Slots, slot: int, b: int, g: vec3, inv_scale: dtype):
-        r = wp.length(g) * inv_scale
-        if not wp.isfinite(r):
-            s.bad[b] = 1
-            s.bad_any[0] = 1
-        wp.atomic_max(s.res, slot, b, r)
+        """Squared residual measure (|g|/scale)^2 into the copy's slot (compared with tol^2)."""
+        wp.atomic_max(s.res, slot, b, wp.dot(g, g) * (inv_scale * inv_scale))
 
     @kernel
     def kinetic_step(d: Dofs, s: Slots, slot: int, tol: dtype, dt: dtype,

@@ -34,10 +34,13 @@ def rotations(dtype) -> SimpleNamespace:
             w = -w
         s2 = wp.dot(v, v)
         ratio = dtype(0.0)
-        if s2 < dtype(1.0e-6):
-            # 2 atan(s/w)/s = (2/w)(1 - x^2/3 + x^4/5 - ...), x = s/w; truncation ~ x^6/7 < 1e-18
-            x2 = s2 / (w * w)
-            ratio = dtype(2.0) / w * (dtype(1.0) - x2 / dtype(3.0) + x2 * x2 / dtype(5.0))
+        x2 = s2 / (w * w)
+        if x2 < dtype(1.0e-2):
+            # 2 atan(x)/(w x), x = s/w < 0.1: the series to x^12, truncation x^14/15 < 1e-15
+            series = dtype(1.0) - x2 * (dtype(1.0) / dtype(3.0) - x2 * (dtype(1.0) / dtype(5.0) - x2 * (
+                dtype(1.0) / dtype(7.0) - x2 * (dtype(1.0) / dtype(9.0) - x2 * (
+                    dtype(1.0) / dtype(11.0) - x2 / dtype(13.0))))))
+            ratio = dtype(2.0) / w * series
         else:
             s = wp.sqrt(s2)
             ratio = dtype(2.0) * wp.atan2(s, w) / s

@@ -29,10 +29,24 @@ Choices.
   highest axial mode of the lumped chain (nodal mass rho A dx, spring EA / dx) has frequency
   2 c / dx, so Verlet needs dt < dx / c; the bending (rho I dx against EI / dx) and torsion
   modes give the same or a looser bound, and shear-rotation (kGA against rho I) gives
-  dt < ~0.8 d / c, looser while dx < d. Measured with PyElastica 1.0.0 (undamped, loaded, this
-  problem): stable at cfl = 0.9 and 0.95, unstable at cfl = 1.0 (n = 50 and 336). Default
-  cfl = 0.8 (20 % margin). PyElastica's own examples use a fixed dt = 0.01 dx in their units,
-  which is no stability statement.
+  dt < ~0.8 d / c, looser while dx < d. Measured with PyElastica 1.0.0 on this problem
+  (loaded, lightly damped): n = 50 stable at cfl = 0.9, blown up at 1.0 and 1.2; n = 336 still
+  bounded after 4000 steps at 0.95, blown up at 1.0. Default cfl = 0.8 (~20 % margin).
+  PyElastica's own examples use a fixed dt = 0.01 dx in their units, which is no stability
+  statement.
+* Rotational inertia: for fine meshes of this thick rod (d / dx >~ 30) PyElastica's
+  semi-discrete equations are unstable near the loaded equilibrium whatever dt: at n = 336 with
+  the true rotational inertia rho I dx, an in-plane angular-velocity mode (omega about d2, in
+  the interior elements) grows by ~3x per 2 ns after the rod has nearly settled and the run
+  blows up at ~55-77 ns for cfl = 0.8, 0.6, 0.4 and 0.2 alike, and also with gamma = 3 omega1.
+  (Presumably a flutter of the discretization's non-conservative terms, e.g. the averaged
+  kappa x tau couple; not investigated further.) n = 50, 100 and 200 are stable as they are.
+  Multiplying the element mass moments of inertia by s (fictitious, like rho: the statics do
+  not change) removes it: n = 336 converges with s = 3, 3.36 and 10 and n = 2000 with s = 20
+  and 100 (same tip to 2e-6 L), while s = 0.1 blows up at once (rotational dt limit). Default
+  ``rotational_inertia_scale`` s = max(1, d / (10 dx)): 1 up to n = 100, 3.36 at n = 336, 20 at
+  n = 2000 for the default rod. Rotary inertia is a small part of the first mode's inertia
+  (s I / (A L^2) = 0.0125 at s = 20), so the relaxation time hardly changes.
 * Damping: ``AnalyticalLinearDamper`` with ``uniform_damping_constant`` gamma (1/ns): every step
   multiplies the node velocities and the element angular velocities by exp(-gamma dt), i.e. the
   force -gamma m v (and -gamma J omega), unconditionally stable. A mode of frequency w obeys
@@ -42,9 +56,9 @@ Choices.
   gamma / 2 = omega1 as well. ``damping=`` overrides gamma (1/ns); ``omega1(...)`` gives omega1.
   Measured at n = 50, P L^2/EI = 5 (tip within 1e-4 L of PyElastica's own equilibrium), in
   steps to convergence: gamma/omega1 = 1: 13230, 1.5: 9330, 2: 7160, 2.6: 5280, 3: 4740,
-  3.4: 6800, 4: 8820. The optimum near 3 omega1 is the critical damping of the *loaded* rod,
-  whose deflected, tension-stiffened first mode is ~1.5 omega1; 2 omega1 (no tuning to the
-  load) costs ~1.5x its steps.
+  3.4: 6800, 4: 8820 (n = 336: 48460 at 2, 33900 at 3). The optimum near 3 omega1 is
+  presumably the critical damping of the *loaded* rod, whose deflected first mode is stiffer
+  than the straight rod's; 2 omega1 (no tuning to the load) costs ~1.5x its steps.
 * Load ramp: default ``ramp_up_time`` = 1 / omega1 (a sixth of the first period), long enough
   for the rod not to be kicked into its higher modes, short against the relaxation time.
 * Shear coefficient: PyElastica's ``straight_rod`` uses alpha_c = 27/28 for the shear stiffness
@@ -55,7 +69,20 @@ Choices.
   by ~3e-4 L for the default problem.)
 * Clamp: PyElastica fixes element 0's director, so its bending starts at node 1 (its first
   Voronoi hinge); warpgecko clamps the section at node 0 through a half-hinge boundary frame.
-  Both converge to the same continuum solution but differ by O(1/n) at finite n.
+  They differ by O(1/n) at finite n.
+
+How close PyElastica gets to warpgecko (default problem, P L^2/EI = 5, Cowper shear in both):
+|tip_PyElastica - tip_warpgecko| / L = 1.31e-2 (n = 50), 5.94e-3 (100), 1.05e-3 (336),
+9.3e-4 (2000), PyElastica's tip from its own converged dynamics, warpgecko's from Newton.
+warpgecko's tip moves by 3e-6 L from n = 336 to 2000, while PyElastica's moves by 1.7e-3 L
+and passes it: (611.64, -717.49) nm at 336, (610.51, -718.81) at 2000 against warpgecko's
+(611.39, -718.50). Extrapolated in 1/n PyElastica's limit is near (610.3, -719.1), ~1.2e-3 L
+from warpgecko's, so the two do not solve quite the same continuum problem: they differ at the
+order of the axial strain P / EA = 3e-3, where extensible Cosserat models may legitimately differ
+(PyElastica divides the bending couples by the cubed Voronoi dilatation; a likely, unverified
+cause). Hence ``time_to_tip`` against warpgecko's tip with tol = 1e-4 never converges at any n;
+give it PyElastica's own equilibrium at the same n (``static_tip``), or compare with
+warpgecko's only at tol >~ 2e-3.
 
 PyElastica 1.0.0's ``do_step``/``extend_stepper_interface`` path imports ``warning`` (a bug), so
 the stepper's instance method ``step(system, time, dt)`` is used. ``elastica`` is imported
@@ -155,12 +182,17 @@ def problem(n_elements: int, length: float = 1000.0, d: float = 100.0, E: float 
     return Problem(n, float(length), float(d), float(E), float(nu), F, float(rho), _shear_k(shear_coefficient, float(nu)))
 
 
+def default_rotational_inertia_scale(p: Problem) -> float:
+    """max(1, d / (10 dx)): 1 up to n = 100 for the default rod, 3.36 at n = 336, 20 at n = 2000."""
+    return max(1.0, p.d / (10.0 * p.dx))
+
+
 class Reference:
     """A finalized PyElastica simulation of the cantilever: ``sim``, ``rod``, ``stepper``, ``dt``,
     ``gamma`` (1/ns), ``ramp_up_time`` (ns) and the current time ``t`` (ns)."""
 
     def __init__(self, prob: Problem, cfl: float = CFL, damping: float | None = None,
-                 ramp_up_time: float | None = None):
+                 ramp_up_time: float | None = None, rotational_inertia_scale: float | None = None):
         import elastica as ea
 
         class _Sim(ea.BaseSystemCollection, ea.Constraints, ea.Forcing, ea.Damping):
@@ -172,6 +204,10 @@ class Reference:
         self.dt = float(cfl * p.dx / p.wave_speed)
         self.gamma = float(2.0 * p.omega1 if damping is None else damping)
         self.ramp_up_time = float(1.0 / p.omega1 if ramp_up_time is None else ramp_up_time)
+        self.rotational_inertia_scale = float(default_rotational_inertia_scale(p) if rotational_inertia_scale is None
+                                              else rotational_inertia_scale)
+        if not (self.rotational_inertia_scale > 0.0 and math.isfinite(self.rotational_inertia_scale)):
+            raise ValueError(f"rotational_inertia_scale must be > 0; got {rotational_inertia_scale!r}")
         if self.gamma < 0 or self.ramp_up_time <= 0:
             raise ValueError("damping must be >= 0 and ramp_up_time > 0")
         sim = _Sim()
@@ -181,6 +217,9 @@ class Reference:
         # shear stiffness k G A (PyElastica sets 27/28 G A); the axial entry E A stays
         rod.shear_matrix[0, 0, :] = p.shear_k * p.G * p.A
         rod.shear_matrix[1, 1, :] = p.shear_k * p.G * p.A
+        # fictitious rotational inertia (statics unchanged); see the module docstring
+        rod.mass_second_moment_of_inertia *= self.rotational_inertia_scale
+        rod.inv_mass_second_moment_of_inertia /= self.rotational_inertia_scale
         sim.append(rod)
         sim.constrain(rod).using(ea.OneEndFixedBC, constrained_position_idx=(0,), constrained_director_idx=(0,))
         sim.add_forcing_to(rod).using(ea.EndpointForces, np.zeros(3), p.tip_force.copy(),
@@ -207,9 +246,10 @@ class Reference:
 
 
 def build(n_elements: int, *, cfl: float = CFL, damping: float | None = None, ramp_up_time: float | None = None,
-          **problem_kw: Any) -> Reference:
+          rotational_inertia_scale: float | None = None, **problem_kw: Any) -> Reference:
     """``Reference`` for ``problem(n_elements, **problem_kw)``."""
-    return Reference(problem(n_elements, **problem_kw), cfl=cfl, damping=damping, ramp_up_time=ramp_up_time)
+    return Reference(problem(n_elements, **problem_kw), cfl=cfl, damping=damping, ramp_up_time=ramp_up_time,
+                     rotational_inertia_scale=rotational_inertia_scale)
 
 
 _WARM = False
@@ -245,6 +285,7 @@ def step_throughput(n_elements: int, length: float = 1000.0, d: float = 100.0, E
         "n_steps": int(n_steps),
         "dt": ref.dt,
         "damping_constant": ref.gamma,
+        "rotational_inertia_scale": ref.rotational_inertia_scale,
     }
 
 
@@ -252,7 +293,8 @@ def _relax(ref: Reference, target, tol: float, max_wall_s: float, check_every: i
            consecutive: int = 2) -> dict:
     """Step until ``consecutive`` checks in a row (``check_every`` steps apart) pass: load ramp
     over, tip speed / omega1 < tol L and, with a target, |tip - target| < tol L; or until
-    ``max_wall_s`` / ``max_steps`` or a non-finite tip."""
+    ``max_wall_s`` / ``max_steps``, or divergence (tip non-finite, |tip| > 3 L or tip speed /
+    omega1 > 3 L)."""
     p = ref.problem
     L, w1 = p.length, p.omega1
     tgt = None if target is None else np.asarray(target, dtype=np.float64).reshape(3)
@@ -264,7 +306,7 @@ def _relax(ref: Reference, target, tol: float, max_wall_s: float, check_every: i
         tip = ref.tip()
         speed = float(np.linalg.norm(ref.tip_velocity()))
         if not (np.all(np.isfinite(tip)) and np.linalg.norm(tip) < 3.0 * L and speed / w1 < 3.0 * L):
-            diverged = True  # unstable (dt too large): the rod cannot reach 3 L in statics
+            diverged = True  # blown up (dt too large, or the instability of the docstring)
             wall = _time.perf_counter() - t0
             break
         ok = ref.t >= ref.ramp_up_time and speed / w1 < tol * L
@@ -291,6 +333,7 @@ def _relax(ref: Reference, target, tol: float, max_wall_s: float, check_every: i
         "omega1": w1,
         "ramp_up_time": ref.ramp_up_time,
         "check_every": int(check_every),
+        "rotational_inertia_scale": ref.rotational_inertia_scale,
         "n_elements": p.n_elements,
         "shear_coefficient": p.shear_k,
     }
@@ -307,7 +350,11 @@ def time_to_tip(n_elements: int, target_tip, tol: float = 1e-4, length: float = 
     ``check_every`` steps apart, with the tip error and the tip speed / omega1 below tol * length,
     after the load ramp. A check copies two 3-vectors (a few us), under 2 % of 10 steps (each
     >= ~30 us). ``damping`` overrides gamma = 2 omega1 (1/ns); other keywords go to ``build``
-    (cfl, ramp_up_time, rho, shear_coefficient)."""
+    (cfl, ramp_up_time, rotational_inertia_scale, rho, shear_coefficient).
+
+    PyElastica's converged tip differs from warpgecko's Newton tip by ~1e-3 L even at n = 2000
+    (module docstring), so with warpgecko's tip as the target, tol = 1e-4 is never met; pass
+    ``static_tip(n)["tip"]`` for a timing, or use tol >~ 2e-3."""
     _warm_numba()
     t0 = _time.perf_counter()
     ref = build(n_elements, length=length, d=d, E=E, nu=nu, tip_force=tip_force, damping=damping, **kw)

@@ -31,7 +31,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--soft", action="store_true", help="the soft seta: D0 and heights x 1.5, radii and E / 1.5")
     ap.add_argument("--device", default="auto", help="cpu, cuda, cuda:N or auto")
     ap.add_argument("--solver", choices=["relax", "newton"], default="relax",
-                    help="relax: dynamic relaxation (viscous); newton: Newton, relaxation where it fails")
+                    help="relax: dynamic relaxation (viscous); newton: each step relaxed to 1e-4, then Newton")
     ap.add_argument("--spatula", metavar="DIR", help="reuse the spatula result in DIR (spatula_pulloff.json)")
     ap.add_argument("--spatula-n-pad", type=positive(int, "--spatula-n-pad"), default=300,
                     help="pad elements of the spatula run when --spatula is not given")
@@ -65,7 +65,7 @@ def main(argv=None) -> int:
     import warp as wp
 
     wp.config.quiet = True
-    from warpgecko import Newton, Relaxation
+    from warpgecko import Newton, Relaxation, RelaxThenNewton
     from warpgecko.device import resolve_device
     from warpgecko.outputs import environment, staged_output, write_csv, write_json
     from warpgecko.plots import seta_figure
@@ -102,8 +102,9 @@ def main(argv=None) -> int:
         ss = build_seta_scene(params, law, device=device)
         relax = Relaxation(ss.scene, method="viscous", tol=args.tol)
         solver = relax
-        if args.solver == "newton":
-            solver = _NewtonFirst(Newton(ss.scene), relax)
+        if args.solver == "newton":  # every step relaxed loosely, then solved by Newton
+            solver = RelaxThenNewton(Relaxation(ss.scene, method="viscous", tol=max(args.tol, 1e-4)),
+                                     Newton(ss.scene), relax)
         result = SetaPulloff(ss, solver, SetaConfig(du=du, u_max=u_max), progress=not args.quiet).run()
         wall = time.perf_counter() - t0
         out = summary(result, ss, law)
@@ -135,18 +136,6 @@ def main(argv=None) -> int:
         print(f"  {k:20s} {out[k]:10.4g}" + (f"   (paper {ref})" if ref else ""))
     print(f"  wall time            {wall:10.1f} s   -> {out_dir}")
     return 0
-
-
-class _NewtonFirst:
-    """Newton for each step; relaxation where Newton does not converge (releases, jumps)."""
-
-    def __init__(self, newton, relax):
-        self.newton, self.relax = newton, relax
-        self.scene = newton.scene
-
-    def solve(self, state, control, max_iter=None):
-        res = self.newton.solve(state, control)
-        return res if res.converged else self.relax.solve(state, control)
 
 
 if __name__ == "__main__":

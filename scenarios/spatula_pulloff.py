@@ -36,15 +36,17 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", required=True, help="output folder")
     ap.add_argument("--device", default="auto", help="cpu, cuda, cuda:N or auto (cuda when available)")
     ap.add_argument("--solver", choices=["relax", "newton"], default="relax",
-                    help="relax: dynamic relaxation; newton: Newton on the stable branches, relaxation at jumps")
-    ap.add_argument("--method", choices=["viscous", "kinetic", "fire"], default="viscous", help="relaxation damping")
+                    help="relax: dynamic relaxation; newton: each step relaxed to 1e-4, then Newton "
+                         "(the paper's tangent for --adhesion paper); relaxation where Newton fails (jumps)")
+    ap.add_argument("--method", choices=["viscous", "kinetic", "fire"], help="relaxation damping")
     ap.add_argument("--adhesion", choices=["paper", "consistent"], default="paper")
     ap.add_argument("--quadrature", choices=["exact", "gauss"], default="exact")
-    ap.add_argument("--n-pad", type=positive(int, "--n-pad"), default=300, help="pad elements (paper: 300)")
-    ap.add_argument("--n-shaft", type=positive(int, "--n-shaft"), default=35, help="shaft elements (paper: 35)")
-    ap.add_argument("--du", type=positive(float, "--du"), default=2.0, help="displacement step, nm")
-    ap.add_argument("--tol", type=positive(float, "--tol"), default=1e-6,
-                    help="relaxation tolerance on the residual, relative to 1 nN")
+    ap.add_argument("--accuracy", choices=["fast", "default", "reference"], default="default",
+                    help="preset of mesh, tolerance and step (warpgecko.presets; measured in docs/accuracy.md)")
+    ap.add_argument("--n-pad", type=positive(int, "--n-pad"), help="pad elements (paper: 300)")
+    ap.add_argument("--n-shaft", type=positive(int, "--n-shaft"), help="shaft elements (paper: 35)")
+    ap.add_argument("--du", type=positive(float, "--du"), help="displacement step, nm")
+    ap.add_argument("--tol", type=positive(float, "--tol"), help="relaxation tolerance on the residual, relative to 1 nN")
     ap.add_argument("--newton-check", action="store_true",
                     help="recompute every stable equilibrium with Newton and report the largest difference in P")
     ap.add_argument("--record", metavar="FILE.rrd", help="write a Rerun recording (needs rerun-sdk)")
@@ -74,14 +76,19 @@ def record(path, result, sp):
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
+    from warpgecko.presets import spatula_preset
+
+    for key, value in spatula_preset(args.accuracy).items():
+        if getattr(args, key) is None:
+            setattr(args, key, value)
     import warp as wp
 
     wp.config.quiet = True
-    from warpgecko import Newton, Relaxation
+    from warpgecko import Newton, Relaxation, RelaxThenNewton
     from warpgecko.device import resolve_device
     from warpgecko.outputs import environment, staged_output, write_csv, write_json
     from warpgecko.plots import spatula_figure
-    from warpgecko.pulloff import Pulloff, csv_rows, newton_check, summary
+    from warpgecko.pulloff import Pulloff, PulloffConfig, csv_rows, newton_check, summary
     from warpgecko.spatula import SpatulaParams, build_spatula
     from warpgecko.tip_law import TipLaw
 
@@ -98,14 +105,16 @@ def main(argv=None) -> int:
     with staged_output(args.out) as tmp:
         sp = build_spatula(params, device=device)
         relax = Relaxation(sp.scene, method=args.method, tol=args.tol)
-        primary = Newton(sp.scene, max_iter=100) if args.solver == "newton" else relax
-        result = Pulloff(sp, primary, fallback=relax if args.solver == "newton" else None,
-                         progress=not args.quiet).run()
+        solver = relax
+        if args.solver == "newton":  # every step relaxed loosely, then solved by Newton
+            solver = RelaxThenNewton(Relaxation(sp.scene, method=args.method, tol=max(args.tol, 1e-4)),
+                                     Newton(sp.scene, max_iter=100), relax)
+        result = Pulloff(sp, solver, config=PulloffConfig(du=args.du), progress=not args.quiet).run()
         wall = time.perf_counter() - t0
         out = summary(result, sp)
         law = TipLaw.from_pulloff(result)
         out.update({"solver": args.solver, "relaxation_method": args.method, "relaxation_tol": args.tol,
-                    "device": device, "wall_s": wall, "du_nm": args.du, "paper": {
+                    "device": device, "wall_s": wall, "du_nm": args.du, "accuracy": args.accuracy, "paper": {
                         "P_max_nN": 7.9, "u_release_nm": 180.0, "H_sp_nm": 670.0, "pad_area_um2": 0.055,
                         "rigid_pulloff_uN": 6.8},
                     "tip_law": law.to_dict(), "params": params.as_dict(), "environment": environment(device)})

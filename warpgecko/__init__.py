@@ -34,11 +34,12 @@ from .model import Model  # noqa: E402
 from .network import RodNetwork  # noqa: E402
 from .scene import Scene  # noqa: E402
 from .sections import Material, Section  # noqa: E402
-from .solvers import Newton, NotConverged, Relaxation, SolveResult  # noqa: E402
+from .solvers import Newton, NotConverged, Relaxation, RelaxThenNewton, SolveResult  # noqa: E402
 from .state import Control, State  # noqa: E402
 
 __version__ = "0.1.0"
 
 __all__ = ["Clamp", "Control", "Effect", "Elasticity", "Material", "Model", "Newton", "NotConverged", "PointLoad",
-           "PointMoment", "Relaxation", "RodNetwork", "Scene", "Section", "SolveResult", "State", "Stencil",
+           "PointMoment", "Relaxation", "RelaxThenNewton", "RodNetwork", "Scene", "Section", "SolveResult", "State",
+           "Stencil",
            "ViscousDrag"]

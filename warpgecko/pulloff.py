@@ -67,6 +67,7 @@ class PulloffConfig:
     max_steps: int = 5000
     locate_max_iter: int = 300_000  # iteration cap of a solve while locating a jump
     max_pull: float = 1000.0  # nm beyond B without release: an error
+    push_back: bool = True  # after E, push back through D to B (False: stop at E)
 
     def __post_init__(self):
         for name in ("du", "du_approach", "zip_fraction", "contact_gap", "release_gap", "jump_factor", "jump_floor",
@@ -115,8 +116,8 @@ class Pulloff:
         """The equilibrium at clamp displacement z from ``guess``. If no solver converges: raise,
         or (``required=False``, used while locating a jump) return None."""
         self.ctl.set_displacement((0.0, 0.0, z))
-        cap = None if required else self.cfg.locate_max_iter
-        res = self.primary.solve(guess, self.ctl, max_iter=cap)
+        cap = None if required else self.cfg.locate_max_iter  # for relaxation, near a fold
+        res = self.primary.solve(guess, self.ctl, max_iter=cap if self.fallback is None else None)
         if not res.converged and self.fallback is not None:
             res = self.fallback.solve(guess, self.ctl, max_iter=cap)
         if not res.converged:
@@ -234,11 +235,12 @@ class Pulloff:
             labels["C"] = base + c - 1
             labels["E"] = len(out) - 1
             # 4. push back to B
-            rows, d = self.advance([_relabel(rows[-1], "E-D")], z_B, cfg.du, "E-D", "jump-to-contact", "D-B")
-            base = len(out)
-            out += rows[1:]
-            if d is not None:
-                labels["D"] = base + d - 1
+            if cfg.push_back:
+                rows, d = self.advance([_relabel(rows[-1], "E-D")], z_B, cfg.du, "E-D", "jump-to-contact", "D-B")
+                base = len(out)
+                out += rows[1:]
+                if d is not None:
+                    labels["D"] = base + d - 1
             labels["B"] = next(i for i, r in enumerate(out) if r.branch == "B")
         finally:
             self._bar.close()

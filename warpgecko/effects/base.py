@@ -79,9 +79,10 @@ class Stencil:
         wp.launch(self.k.local, dim=self.n, inputs=inputs, outputs=outputs, device=self.model.device)
         return outputs[0].numpy()[: self.n].astype(np.float64)
 
-    def jacobian_rows(self, state):
+    def jacobian_rows(self, state, exact: bool = False):
         """Yield (block, comp, [ad0, ad1, ad2]) per local force component: ad_b[s] holds
-        d(force of block, comp)/d(perturbation of block b) for every term s (device arrays)."""
+        d(force of block, comp)/d(perturbation of block b) for every term s (device arrays).
+        The blocks not in ``columns`` are zeroed (an effect's approximate tangent) unless ``exact``."""
         if not self.n:
             return
         w = self._workspace()
@@ -90,7 +91,7 @@ class Stencil:
         wp.launch(self.k.local, dim=self.n, inputs=inputs, outputs=outputs, device=dev)
         t = self.model.types
         adj_in = [self.model.topology._cls(), self.params._cls(), None, None, None, *w["ad"]]
-        keep = range(len(self.frame_blocks)) if self.columns is None else self.columns
+        keep = range(len(self.frame_blocks)) if self.columns is None or exact else self.columns
         for block in range(len(self.frame_blocks)):
             for comp in range(3):
                 for a in w["ag"]:

@@ -32,7 +32,7 @@ _BODY = 4  # iterations per loop body (one per reduction slot)
 
 
 class Relaxation:
-    def __init__(self, scene, method: str = "kinetic", tol: float = 1e-8, max_iter: int = 2_000_000,
+    def __init__(self, scene, method: str = "viscous", tol: float = 1e-8, max_iter: int = 2_000_000,
                  chunk: int = 4000, mass_safety: float = 1.2, max_recoveries: int = 4,
                  fire_dt_max: float | None = None):
         self.scene = scene

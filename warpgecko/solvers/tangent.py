@@ -16,8 +16,9 @@ def _global(model, items, is_frame):
     return 3 * (model.n_nodes + items) if is_frame else 3 * items
 
 
-def stiffness(scene, state) -> sp.csr_matrix:
-    """Sparse tangent K (n_dofs x n_dofs) at ``state`` of all static effects."""
+def stiffness(scene, state, exact: bool = False) -> sp.csr_matrix:
+    """Sparse tangent K (n_dofs x n_dofs) at ``state`` of all static effects: each effect's own
+    (possibly approximate) tangent, or with ``exact`` the full Jacobian of every stencil."""
     m = scene.model
     rows, cols, vals = [], [], []
     for e in scene.effects:
@@ -29,7 +30,7 @@ def stiffness(scene, state) -> sp.csr_matrix:
             dofs = st._workspace()["dof_host"]
             fb = st.frame_blocks
             base = [_global(m, dofs[:, b], fb[b]) for b in range(len(fb))]
-            for block, comp, ads in st.jacobian_rows(state):
+            for block, comp, ads in st.jacobian_rows(state, exact):
                 r = base[block] + comp
                 for b in range(len(fb)):
                     J = ads[b].numpy()[: st.n].astype(np.float64)

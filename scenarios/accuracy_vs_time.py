@@ -1,0 +1,160 @@
+#!/usr/bin/env python
+"""What accuracy costs in time: the spatula pull-off (approach, B, pull through the maximum and the
+jump-off to release) for one setting at a time around the default, against the finest Newton
+reference (on the finest mesh, every step relaxed to 1e-4 and then solved by Newton with the exact
+tangent of the same residual; relaxation where Newton fails, e.g. next to a jump).
+
+Sweeps: pad mesh (--meshes), relaxation tolerance (--tols, at 300 pad elements), relaxation
+variant (kinetic / viscous / FIRE), Newton on each mesh, and float32 where it is offered (its
+round-off floor decides). Each run records the error in P_max and in the jump-off displacement,
+the wall time and the iterations. Writes DIR/accuracy_vs_time.csv (one row per run),
+DIR/accuracy_vs_time.json and DIR/accuracy_vs_time.png (error against time, one marker per run).
+
+    python scenarios/accuracy_vs_time.py --out out/accuracy --device cuda
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+
+def floats(text):
+    return [float(v) for v in text.split(",")]
+
+
+def ints(text):
+    return [int(v) for v in text.split(",")]
+
+
+def parser():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--device", default="auto")
+    ap.add_argument("--meshes", type=ints, default=[75, 150, 300, 600], help="pad elements of the mesh sweep")
+    ap.add_argument("--reference-mesh", type=int, default=None, help="default: the finest of --meshes")
+    ap.add_argument("--tols", type=floats, default=[1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8])
+    ap.add_argument("--tol-mesh", type=int, default=300, help="pad elements of the tolerance and variant sweeps")
+    ap.add_argument("--methods", default="kinetic,viscous,fire")
+    ap.add_argument("--du", type=float, default=2.0, help="displacement step, nm")
+    ap.add_argument("--newton-meshes", type=ints, default=None, help="default: --meshes")
+    ap.add_argument("--float32", action=argparse.BooleanOptionalAction, default=True)
+    ap.add_argument("--quiet", action="store_true")
+    return ap
+
+
+def run_one(setting, device, du, progress):
+    """One pull-off to release; returns the row of measurements."""
+    import warp as wp  # noqa: F401
+
+    from warpgecko import Newton, Relaxation, RelaxThenNewton
+    from warpgecko.pulloff import Pulloff, PulloffConfig, summary
+    from warpgecko.spatula import SpatulaParams, build_spatula
+
+    n_pad = setting["n_pad"]
+    n_shaft = max(35, int(round(35 * n_pad / 300)))
+    row = dict(setting, n_shaft=n_shaft, device=device, du_nm=du)
+    t0 = time.perf_counter()
+    try:
+        sp = build_spatula(SpatulaParams(n_pad=n_pad, n_shaft=n_shaft), dtype=setting["dtype"], device=device)
+        relax = Relaxation(sp.scene, method=setting["method"], tol=setting["tol"])
+        if setting["solver"] == "newton":  # Newton (exact tangent) polishing a loose relaxation
+            relax = RelaxThenNewton(Relaxation(sp.scene, method=setting["method"], tol=1e-4),
+                                    Newton(sp.scene, max_iter=30, tangent="exact"), relax)
+        res = Pulloff(sp, relax, config=PulloffConfig(du=du, push_back=False), progress=progress).run()
+        s = summary(res, sp)
+        row.update(ok=True, P_max_nN=s["P_max_nN"], u_jump_off_nm=s["u_jump_off_nm"], u_at_P_max_nm=s["u_at_P_max_nm"],
+                   H_sp_nm=s["H_sp_nm"], iterations=s["iterations_total"], solves=s["n_rows"], message="")
+    except Exception as exc:  # a setting that cannot run is a result, reported as such
+        row.update(ok=False, P_max_nN=None, u_jump_off_nm=None, u_at_P_max_nm=None, H_sp_nm=None, iterations=None,
+                   solves=None, message=f"{type(exc).__name__}: {exc}")
+    row["wall_s"] = time.perf_counter() - t0
+    return row
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    import warp as wp
+
+    wp.config.quiet = True
+    from warpgecko.device import resolve_device
+    from warpgecko.outputs import environment, staged_output, write_csv, write_json
+
+    device = resolve_device(args.device)
+    ref_mesh = args.reference_mesh or max(args.meshes)
+    base = {"solver": "relax", "method": "viscous", "tol": 1e-6, "dtype": "float64"}
+    plan = [dict(base, family="reference", solver="newton", n_pad=ref_mesh)]
+    plan += [dict(base, family="mesh", n_pad=n) for n in args.meshes]
+    plan += [dict(base, family="newton", solver="newton", n_pad=n) for n in (args.newton_meshes or args.meshes)
+             if n != ref_mesh]
+    plan += [dict(base, family="tolerance", n_pad=args.tol_mesh, tol=t) for t in args.tols if t != base["tol"]]
+    plan += [dict(base, family="variant", n_pad=args.tol_mesh, method=m) for m in args.methods.split(",")
+             if m != base["method"]]
+    if args.float32:
+        plan += [dict(base, family="float32", n_pad=args.tol_mesh, dtype="float32")]
+    rows = []
+    for k, setting in enumerate(plan):
+        row = run_one(setting, device, args.du, progress=not args.quiet)
+        rows.append(row)
+        print(f"[{k + 1}/{len(plan)}] {row['family']:9s} {row['solver']:6s} {row['method']:7s} n_pad={row['n_pad']:4d} "
+              f"tol={row['tol']:.0e} {row['dtype']}: ok={row['ok']} P_max={row['P_max_nN']} "
+              f"u_C={row['u_jump_off_nm']} wall={row['wall_s']:.1f}s {row['message'][:120]}", flush=True)
+    ref = rows[0]
+    if not ref["ok"]:
+        print("the reference run failed:", ref["message"], file=sys.stderr)
+        return 1
+    for r in rows:
+        r["err_P_max_rel"] = abs(r["P_max_nN"] - ref["P_max_nN"]) / ref["P_max_nN"] if r["ok"] else None
+        r["err_u_jump_off_nm"] = abs(r["u_jump_off_nm"] - ref["u_jump_off_nm"]) if r["ok"] else None
+    with staged_output(args.out) as tmp:
+        write_csv(tmp / "accuracy_vs_time.csv", rows)
+        write_json(tmp / "accuracy_vs_time.json", {"reference": ref, "rows": rows, "environment": environment(device)})
+        plot(rows, tmp / "accuracy_vs_time.png", device)
+    print(f"\nreference: Newton, {ref_mesh} pad elements: P_max = {ref['P_max_nN']:.4f} nN, "
+          f"u_jump_off = {ref['u_jump_off_nm']:.2f} nm ({device})")
+    print(f"{'family':10s}{'setting':34s}{'err P_max':>11s}{'err u_C nm':>11s}{'wall s':>9s}")
+    for r in rows[1:]:
+        s = f"{r['solver']}/{r['method']} n={r['n_pad']} tol={r['tol']:.0e} {r['dtype']}"
+        if r["ok"]:
+            print(f"{r['family']:10s}{s:34s}{r['err_P_max_rel']:11.2e}{r['err_u_jump_off_nm']:11.3f}{r['wall_s']:9.1f}")
+        else:
+            print(f"{r['family']:10s}{s:34s}{'failed':>11s}{'':>11s}{r['wall_s']:9.1f}  {r['message'][:60]}")
+    return 0
+
+
+def plot(rows, path, device):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    style = {"mesh": ("o", "tab:blue"), "newton": ("s", "tab:green"), "tolerance": ("^", "tab:orange"),
+             "variant": ("D", "tab:purple"), "float32": ("x", "tab:red")}
+    fig, ax = plt.subplots(figsize=(8, 5.5))
+    for fam, (mk, col) in style.items():
+        pts = [r for r in rows if r["family"] == fam and r["ok"]]
+        if not pts:
+            continue
+        ax.scatter([r["wall_s"] for r in pts], [max(r["err_P_max_rel"], 1e-7) for r in pts], marker=mk, color=col,
+                   label=fam, s=50)
+        for r in pts:
+            lab = {"mesh": f"{r['n_pad']}", "newton": f"N{r['n_pad']}", "tolerance": f"{r['tol']:.0e}",
+                   "variant": r["method"], "float32": "f32"}[fam]
+            ax.annotate(lab, (r["wall_s"], max(r["err_P_max_rel"], 1e-7)), textcoords="offset points",
+                        xytext=(4, 4), fontsize=7)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(f"wall time of the pull-off to release (s, {device})")
+    ax.set_ylabel("relative error in P_max vs the finest Newton reference")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    ax.set_title("spatula pull-off: accuracy against time (numbers: pad elements / tolerance)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,253 @@
+#!/usr/bin/env python
+"""Benchmark of the relaxation engine (issue: rod engine, performance).
+
+For straight cantilevers of 336 and 2000 nodes (L = 1000 nm, d = 100 nm, E = 2 GPa) under a large
+dead tip load (P L^2/EI = 5), batch 1 and batch B (default 1024 on a GPU, 16 on the CPU):
+
+* throughput: node-iterations per second and microseconds per iteration of the captured loop;
+* time to equilibrium: wall time and iterations of a solve from the straight state to the
+  residual tolerance (1e-8 of the tip load), per relaxation variant (kinetic, viscous, FIRE);
+* on the CPU: our Newton solver on the same problem, and PyElastica's CosseratRod stepping the
+  same rod (ns per element-step, and damped time to Newton's tip within 1e-4 of L), if pyelastica
+  is installed (extra 'bench');
+* with --compare-cpu on a GPU: the CPU and GPU equilibria (cantilever and a branched tree).
+
+Writes DIR/bench_relaxation.json, .csv and a PNG; prints a table.
+
+    python scenarios/bench_relaxation.py --out out/bench --device cpu
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+L, D, E = 1000.0, 100.0, 2.0
+EI = E * np.pi * D**4 / 64.0
+P_TIP = 5.0 * EI / L**2  # nN
+
+
+def parser():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--device", default="auto")
+    ap.add_argument("--nodes", default="336,2000", help="comma-separated node counts")
+    ap.add_argument("--batch", type=int, default=None, help="the large batch (default 1024 on GPU, 16 on CPU)")
+    ap.add_argument("--methods", default="kinetic,viscous,fire")
+    ap.add_argument("--tol", type=float, default=1e-8)
+    ap.add_argument("--max-solve-s", type=float, default=300.0,
+                    help="skip a time-to-equilibrium run whose estimate (from the batch-1 iterations) exceeds this")
+    ap.add_argument("--compare-cpu", action="store_true", help="also solve on the CPU and compare (GPU runs)")
+    ap.add_argument("--no-pyelastica", action="store_true")
+    return ap
+
+
+def cantilever_scene(n_nodes, B, device):
+    from warpgecko.cantilever import cantilever
+
+    return cantilever(n_nodes - 1, length=L, tip_force=(0.0, 0.0, -P_TIP), copies=B, device=device)
+
+
+def throughput(c, method, iterations):
+    """Microseconds per iteration of the captured relaxation loop (warm, no host synchronisation)."""
+    import warp as wp
+
+    from warpgecko import Relaxation
+
+    m = c.model
+    R = Relaxation(c.scene, method=method, tol=1e-8, max_iter=8, chunk=iterations)
+    R.solve(m.state(), m.control())  # compiles, captures the graph
+    R.st.assign(m.state())
+    R._reset_dynamics()
+    R.slots.unconverged.fill_(1)
+    R.it.zero_()
+    R.cond.fill_(1)
+    wp.synchronize_device(m.device)
+    t0 = time.perf_counter()
+    wp.capture_launch(R._graph)
+    wp.synchronize_device(m.device)
+    el = time.perf_counter() - t0
+    n = int(R.it.numpy()[0])
+    return el / n * 1e6, n
+
+
+def solve_time(c, method, tol, max_iter):
+    from warpgecko import Relaxation
+
+    m = c.model
+    R = Relaxation(c.scene, method=method, tol=tol, max_iter=max(max_iter, 8))
+    R.solve(m.state(), m.control(), max_iter=8)  # compile and capture outside the timing
+    t0 = time.perf_counter()
+    r = R.solve(m.state(), m.control())
+    return time.perf_counter() - t0, r
+
+
+def newton_reference(n_nodes):
+    from warpgecko import Newton
+    from warpgecko.protocol import follow
+
+    c = cantilever_scene(n_nodes, 1, "cpu")
+    t0 = time.perf_counter()
+    steps = follow(Newton(c.scene), c.model.state(), c.model.control(), np.linspace(0.2, 1.0, 5))
+    wall = time.perf_counter() - t0
+    return wall, sum(s.result.iterations for s in steps), steps[-1].state.positions()
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    import warp as wp
+
+    wp.config.quiet = True
+    from warpgecko.device import resolve_device
+    from warpgecko.outputs import environment, staged_output, write_csv, write_json
+
+    device = resolve_device(args.device)
+    gpu = device.startswith("cuda")
+    big = args.batch or (1024 if gpu else 16)
+    nodes = [int(n) for n in args.nodes.split(",")]
+    methods = args.methods.split(",")
+    rows, notes = [], []
+    ref = {}
+    for n in nodes:
+        wall, its, x = newton_reference(n)
+        ref[n] = x
+        rows.append({"what": "newton", "device": "cpu", "nodes": n, "batch": 1, "method": "newton",
+                     "wall_s": wall, "iterations": its, "us_per_iter": None, "node_it_per_s": None, "converged": True,
+                     "tip_error_rel": 0.0})
+        print(f"newton   cpu  n={n:5d}: {wall:8.3f} s, {its} Newton iterations (5 load steps)", flush=True)
+    b1_its = {}
+    for n in nodes:
+        for B in (1, big):
+            c = cantilever_scene(n, B, device)
+            for meth in methods:
+                k = 20000 if B == 1 else max(200, int(2e7 / (n * B)))
+                us, done = throughput(c, meth, k)
+                row = {"what": "throughput", "device": device, "nodes": n, "batch": B, "method": meth,
+                       "us_per_iter": us, "node_it_per_s": n * B / (us * 1e-6), "iterations": done, "wall_s": None,
+                       "converged": None, "tip_error_rel": None}
+                rows.append(row)
+                print(f"through  {device:6s} n={n:5d} B={B:5d} {meth:8s}: {us:9.2f} us/iter, "
+                      f"{row['node_it_per_s']:.3g} node-it/s", flush=True)
+                cap = int(args.max_solve_s / (us * 1e-6))
+                if B > 1 and b1_its.get((n, meth), cap + 1) > cap:
+                    notes.append(f"time to equilibrium not run for {device} n={n} B={B} {meth}: batch 1 needed "
+                                 f"{b1_its.get((n, meth), 'more than the cap of')} iterations, x {us:.0f} us/iter "
+                                 f"> --max-solve-s {args.max_solve_s:g}")
+                    continue
+                wall, r = solve_time(c, meth, args.tol, cap)
+                if B == 1:
+                    b1_its[(n, meth)] = r.iterations if r.converged else cap + 1
+                x = r.state.positions()[:n]
+                err = float(np.abs(x - ref[n]).max() / L)
+                rows.append({"what": "solve", "device": device, "nodes": n, "batch": B, "method": meth,
+                             "wall_s": wall, "iterations": r.iterations, "us_per_iter": wall / max(r.iterations, 1) * 1e6,
+                             "node_it_per_s": n * B * r.iterations / wall, "converged": r.converged,
+                             "tip_error_rel": err})
+                print(f"solve    {device:6s} n={n:5d} B={B:5d} {meth:8s}: {wall:9.3f} s, {r.iterations} it, "
+                      f"converged={r.converged}, |x - x_newton|/L = {err:.1e}", flush=True)
+    if not gpu and not args.no_pyelastica:
+        try:
+            import pyelastica_reference as pe
+        except ImportError as exc:
+            notes.append(f"PyElastica not measured: {exc}")
+        else:
+            for n in nodes:
+                try:
+                    thr = pe.step_throughput(n - 1, length=L, d=D, E=E, tip_force=(0.0, 0.0, -P_TIP))
+                    rows.append({"what": "pyelastica-step", "device": "cpu", "nodes": n, "batch": 1,
+                                 "method": "PositionVerlet", "us_per_iter": thr["us_per_step"],
+                                 "node_it_per_s": n / (thr["us_per_step"] * 1e-6), "iterations": None, "wall_s": None,
+                                 "converged": None, "tip_error_rel": None,
+                                 "ns_per_element_step": thr["ns_per_element_step"]})
+                    print(f"pyelastica cpu n={n:5d}: {thr['ns_per_element_step']:.1f} ns per element-step", flush=True)
+                    # the two rod models differ by ~1e-3 L at this load (pyelastica_reference.py):
+                    # the target is PyElastica's own equilibrium, as for our relaxation ours
+                    own = pe.static_tip(n - 1, tol=1e-7, length=L, d=D, E=E, tip_force=(0.0, 0.0, -P_TIP),
+                                        max_wall_s=args.max_solve_s)
+                    notes.append(f"PyElastica n={n}: its equilibrium tip differs from our Newton tip by "
+                                 f"{np.linalg.norm(np.asarray(own['tip']) - ref[n][-1]) / L:.2e} L")
+                    tt = pe.time_to_tip(n - 1, own["tip"], tol=1e-4, length=L, d=D, E=E,
+                                        tip_force=(0.0, 0.0, -P_TIP), max_wall_s=args.max_solve_s)
+                    rows.append({"what": "pyelastica-damped", "device": "cpu", "nodes": n, "batch": 1,
+                                 "method": "AnalyticalLinearDamper", "wall_s": tt["wall_s"], "iterations": tt["steps"],
+                                 "us_per_iter": tt["wall_s"] / max(tt["steps"], 1) * 1e6, "node_it_per_s": None,
+                                 "converged": tt["converged"], "tip_error_rel": tt["tip_error_rel"]})
+                    print(f"pyelastica cpu n={n:5d}: damped to the tip: {tt['wall_s']:.1f} s, converged={tt['converged']}, "
+                          f"tip error {tt['tip_error_rel']:.1e}", flush=True)
+                except Exception as exc:  # report, do not hide
+                    notes.append(f"PyElastica n={n} failed: {type(exc).__name__}: {exc}")
+    compare = {}
+    if gpu and args.compare_cpu:
+        compare = compare_cpu_gpu(device)
+        print("cpu vs gpu:", compare, flush=True)
+    with staged_output(args.out) as tmp:
+        write_json(tmp / "bench_relaxation.json", {"rows": rows, "notes": notes, "cpu_vs_gpu": compare,
+                                                    "tip_force_nN": P_TIP, "tol": args.tol,
+                                                    "environment": environment(device)})
+        write_csv(tmp / "bench_relaxation.csv", rows)
+        plot(rows, tmp / "bench_relaxation.png", device)
+    for n in notes:
+        print("note:", n)
+    return 0
+
+
+def compare_cpu_gpu(device) -> dict:
+    """Max position difference (relative to the size) between CPU and GPU equilibria, float64."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from helpers import branched_network
+
+    from warpgecko import Clamp, Elasticity, Model, PointLoad, Relaxation, Scene
+
+    out = {}
+    for name in ("cantilever", "tree"):
+        xs = []
+        for dev in ("cpu", device):
+            if name == "cantilever":
+                c = cantilever_scene(336, 1, dev)
+                sc = c.scene
+            else:
+                net, top, bf, leaves, _ = branched_network()
+                m = Model(net, device=dev)
+                sc = Scene(m, [Elasticity(m), PointLoad(m, leaves, (5.0, 0.0, 2.0))], [Clamp(m, [top], [bf])],
+                           force_scale=5.4, length_scale=400.0)
+            r = Relaxation(sc, method="viscous", tol=1e-11).solve(sc.model.state(), sc.model.control())
+            xs.append((r.converged, r.state.positions(), r.iterations))
+        size = np.ptp(xs[0][1], axis=0).max()
+        out[name] = {"max_diff_rel": float(np.abs(xs[0][1] - xs[1][1]).max() / size),
+                     "converged": [xs[0][0], xs[1][0]], "iterations": [xs[0][2], xs[1][2]]}
+    return out
+
+
+def plot(rows, path, device):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.5))
+    thr = [r for r in rows if r["what"] == "throughput"]
+    labels = [f"n={r['nodes']}\nB={r['batch']}\n{r['method']}" for r in thr]
+    a.bar(range(len(thr)), [r["node_it_per_s"] for r in thr], color="tab:blue")
+    a.set_xticks(range(len(thr)), labels, fontsize=6)
+    a.set_yscale("log")
+    a.set_ylabel("node-iterations per second")
+    a.set_title(f"relaxation throughput ({device})")
+    sol = [r for r in rows if r["what"] in ("solve", "newton", "pyelastica-damped")]
+    b.bar(range(len(sol)), [r["wall_s"] for r in sol],
+          color=["tab:green" if r["what"] == "newton" else "tab:orange" if "pyelastica" in r["what"] else "tab:blue"
+                 for r in sol])
+    b.set_xticks(range(len(sol)), [f"{r['what']}\nn={r['nodes']} B={r['batch']}\n{r['method']}" for r in sol],
+                 fontsize=6)
+    b.set_yscale("log")
+    b.set_ylabel("wall time to equilibrium (s)")
+    b.set_title("time to equilibrium (blue: relaxation, green: Newton, orange: PyElastica)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,30 @@
+"""Newton from a relaxed state: the reference for problems whose steps Newton alone cannot take.
+
+Relaxation (to a loose tolerance) brings the state next to the equilibrium of the new step, through
+first touches and jumps if need be; Newton then converges on exactly the same residual to its own
+tolerance. If Newton fails from there, the relaxation continues to the strict tolerance instead,
+and the result says which solver finished (``method``).
+"""
+from __future__ import annotations
+
+import time
+
+from .result import SolveResult
+
+
+class RelaxThenNewton:
+    def __init__(self, loose_relaxation, newton, strict_relaxation=None):
+        self.loose, self.newton, self.strict = loose_relaxation, newton, strict_relaxation
+        self.scene = newton.scene
+
+    def solve(self, state, control, max_iter: int | None = None) -> SolveResult:
+        t0 = time.perf_counter()
+        pre = self.loose.solve(state, control, max_iter=max_iter)
+        start = pre.state if pre.converged else state
+        res = self.newton.solve(start, control)
+        if not res.converged and self.strict is not None:
+            res = self.strict.solve(start, control, max_iter=max_iter)
+        res.iterations += pre.iterations
+        res.method = f"{pre.method}+{res.method}"
+        res.wall_s = time.perf_counter() - t0
+        return res
