@@ -20,33 +20,37 @@ import time
 
 import numpy as np
 
-
-def floats(text):
-    return [float(v) for v in text.split(",")]
+from warpgecko.cli import device, positive, positive_list, subset
 
 
-def ints(text):
-    return [int(v) for v in text.split(",")]
+FAMILIES = ("mesh", "newton", "tolerance", "variant", "float32", "preset")
 
 
 def parser():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", required=True)
-    ap.add_argument("--device", default="auto")
-    ap.add_argument("--meshes", type=ints, default=[75, 150, 300, 600], help="pad elements of the mesh sweep")
-    ap.add_argument("--reference-mesh", type=int, default=None, help="default: the finest of --meshes")
-    ap.add_argument("--tols", type=floats, default=[1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8])
-    ap.add_argument("--tol-mesh", type=int, default=300, help="pad elements of the tolerance and variant sweeps")
-    ap.add_argument("--methods", default="kinetic,viscous,fire")
-    ap.add_argument("--du", type=float, default=2.0, help="displacement step, nm")
-    ap.add_argument("--newton-meshes", type=ints, default=None, help="default: --meshes")
+    ap.add_argument("--device", type=device, default="auto")
+    ap.add_argument("--meshes", type=positive_list(int, "--meshes"), default=[75, 150, 300, 600], help="pad elements of the mesh sweep")
+    ap.add_argument("--reference-mesh", type=positive(int, "--reference-mesh"), default=None, help="default: the finest of --meshes")
+    ap.add_argument("--tols", type=positive_list(float, "--tols"), default=[1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8])
+    ap.add_argument("--tol-mesh", type=positive(int, "--tol-mesh"), default=300, help="pad elements of the tolerance and variant sweeps")
+    ap.add_argument("--methods", type=subset("--methods", ("kinetic", "viscous", "fire")),
+                    default=["kinetic", "viscous", "fire"])
+    ap.add_argument("--du", type=positive(float, "--du"), default=2.0, help="displacement step, nm")
+    ap.add_argument("--newton-meshes", type=positive_list(int, "--newton-meshes"), default=None, help="default: --meshes")
     ap.add_argument("--float32", action=argparse.BooleanOptionalAction, default=True)
+    ap.add_argument("--presets", type=subset("--presets", ("fast", "default", "reference"), empty_ok=True),
+                    default=["fast", "default", "reference"],
+                    help="named presets (warpgecko.presets) to run as they are, comma-separated; '' for none")
+    ap.add_argument("--families", type=subset("--families", FAMILIES), default=list(FAMILIES),
+                    help="which sweeps to run (the reference always runs)")
     ap.add_argument("--quiet", action="store_true")
     return ap
 
 
 def run_one(setting, device, du, progress):
-    """One pull-off to release; returns the row of measurements."""
+    """One pull-off to release; returns the row of measurements. A setting's own ``du`` (a preset's)
+    overrides the sweep's."""
     import warp as wp  # noqa: F401
 
     from warpgecko import Newton, Relaxation, RelaxThenNewton
@@ -54,7 +58,8 @@ def run_one(setting, device, du, progress):
     from warpgecko.spatula import SpatulaParams, build_spatula
 
     n_pad = setting["n_pad"]
-    n_shaft = max(35, int(round(35 * n_pad / 300)))
+    n_shaft = setting.get("n_shaft") or max(35, int(round(35 * n_pad / 300)))
+    du = setting.get("du", du)
     row = dict(setting, n_shaft=n_shaft, device=device, du_nm=du)
     t0 = time.perf_counter()
     try:
@@ -82,6 +87,8 @@ def main(argv=None) -> int:
     from warpgecko.device import resolve_device
     from warpgecko.outputs import environment, staged_output, write_csv, write_json
 
+    from warpgecko.presets import spatula_preset
+
     device = resolve_device(args.device)
     ref_mesh = args.reference_mesh or max(args.meshes)
     base = {"solver": "relax", "method": "viscous", "tol": 1e-6, "dtype": "float64"}
@@ -90,10 +97,13 @@ def main(argv=None) -> int:
     plan += [dict(base, family="newton", solver="newton", n_pad=n) for n in (args.newton_meshes or args.meshes)
              if n != ref_mesh]
     plan += [dict(base, family="tolerance", n_pad=args.tol_mesh, tol=t) for t in args.tols if t != base["tol"]]
-    plan += [dict(base, family="variant", n_pad=args.tol_mesh, method=m) for m in args.methods.split(",")
+    plan += [dict(base, family="variant", n_pad=args.tol_mesh, method=m) for m in args.methods
              if m != base["method"]]
     if args.float32:
         plan += [dict(base, family="float32", n_pad=args.tol_mesh, dtype="float32")]
+    for name in args.presets:
+        plan += [dict(base, family="preset", preset=name, **spatula_preset(name))]
+    plan = [s for s in plan if s["family"] == "reference" or s["family"] in args.families]
     rows = []
     for k, setting in enumerate(plan):
         row = run_one(setting, device, args.du, progress=not args.quiet)
@@ -131,7 +141,7 @@ def plot(rows, path, device):
     import matplotlib.pyplot as plt
 
     style = {"mesh": ("o", "tab:blue"), "newton": ("s", "tab:green"), "tolerance": ("^", "tab:orange"),
-             "variant": ("D", "tab:purple"), "float32": ("x", "tab:red")}
+             "variant": ("D", "tab:purple"), "float32": ("x", "tab:red"), "preset": ("*", "black")}
     fig, ax = plt.subplots(figsize=(8, 5.5))
     for fam, (mk, col) in style.items():
         pts = [r for r in rows if r["family"] == fam and r["ok"]]
@@ -141,7 +151,7 @@ def plot(rows, path, device):
                    label=fam, s=50)
         for r in pts:
             lab = {"mesh": f"{r['n_pad']}", "newton": f"N{r['n_pad']}", "tolerance": f"{r['tol']:.0e}",
-                   "variant": r["method"], "float32": "f32"}[fam]
+                   "variant": r["method"], "float32": "f32", "preset": r.get("preset", "")}[fam]
             ax.annotate(lab, (r["wall_s"], max(r["err_P_max_rel"], 1e-7)), textcoords="offset points",
                         xytext=(4, 4), fontsize=7)
     ax.set_xscale("log")

@@ -25,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from warpgecko.cli import device, positive, positive_list, subset
+
 L, D, E = 1000.0, 100.0, 2.0
 EI = E * np.pi * D**4 / 64.0
 P_TIP = 5.0 * EI / L**2  # nN
@@ -33,12 +35,13 @@ P_TIP = 5.0 * EI / L**2  # nN
 def parser():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", required=True)
-    ap.add_argument("--device", default="auto")
-    ap.add_argument("--nodes", default="336,2000", help="comma-separated node counts")
-    ap.add_argument("--batch", type=int, default=None, help="the large batch (default 1024 on GPU, 16 on CPU)")
-    ap.add_argument("--methods", default="kinetic,viscous,fire")
-    ap.add_argument("--tol", type=float, default=1e-8)
-    ap.add_argument("--max-solve-s", type=float, default=300.0,
+    ap.add_argument("--device", type=device, default="auto")
+    ap.add_argument("--nodes", type=positive_list(int, "--nodes"), default=[336, 2000], help="comma-separated node counts")
+    ap.add_argument("--batch", type=positive(int, "--batch"), default=None, help="the large batch (default 1024 on GPU, 16 on CPU)")
+    ap.add_argument("--methods", type=subset("--methods", ("kinetic", "viscous", "fire")),
+                    default=["kinetic", "viscous", "fire"])
+    ap.add_argument("--tol", type=positive(float, "--tol"), default=1e-8)
+    ap.add_argument("--max-solve-s", type=positive(float, "--max-solve-s"), default=300.0,
                     help="skip a time-to-equilibrium run whose estimate (from the batch-1 iterations) exceeds this")
     ap.add_argument("--compare-cpu", action="store_true", help="also solve on the CPU and compare (GPU runs)")
     ap.add_argument("--no-pyelastica", action="store_true")
@@ -107,8 +110,8 @@ def main(argv=None) -> int:
     device = resolve_device(args.device)
     gpu = device.startswith("cuda")
     big = args.batch or (1024 if gpu else 16)
-    nodes = [int(n) for n in args.nodes.split(",")]
-    methods = args.methods.split(",")
+    nodes = args.nodes
+    methods = args.methods
     rows, notes = [], []
     ref = {}
     for n in nodes:

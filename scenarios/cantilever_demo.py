@@ -14,17 +14,16 @@ import sys
 
 import numpy as np
 
+from warpgecko import cli
+
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", required=True)
-    ap.add_argument("--device", default="auto")
-    ap.add_argument("--elements", type=int, default=50)
-    ap.add_argument("--load", type=float, default=5.0, help="P L^2 / EI")
+    ap.add_argument("--device", type=cli.device, default="auto")
+    ap.add_argument("--elements", type=cli.positive(int, "--elements"), default=50)
+    ap.add_argument("--load", type=cli.positive(float, "--load"), default=5.0, help="P L^2 / EI")
     args = ap.parse_args(argv)
-    if args.elements < 1 or not args.load > 0:
-        print("error: --elements must be >= 1 and --load > 0", file=sys.stderr)
-        return 2
     import warp as wp
 
     wp.config.quiet = True

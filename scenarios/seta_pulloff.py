@@ -21,15 +21,16 @@ from pathlib import Path
 
 import numpy as np
 
+from warpgecko.cli import device, positive
+
 from spatula_pulloff import main as spatula_main
-from spatula_pulloff import positive
 
 
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", required=True, help="output folder")
     ap.add_argument("--soft", action="store_true", help="the soft seta: D0 and heights x 1.5, radii and E / 1.5")
-    ap.add_argument("--device", default="auto", help="cpu, cuda, cuda:N or auto")
+    ap.add_argument("--device", type=device, default="auto", help="cpu, cuda, cuda:N or auto")
     ap.add_argument("--solver", choices=["relax", "newton"], default="relax",
                     help="relax: dynamic relaxation (viscous); newton: each step relaxed to 1e-4, then Newton")
     ap.add_argument("--spatula", metavar="DIR", help="reuse the spatula result in DIR (spatula_pulloff.json)")

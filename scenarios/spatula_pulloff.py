@@ -18,23 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
-
-def positive(kind, name):
-    def parse(text):
-        try:
-            v = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a {kind.__name__} > 0; got {text!r}")
-        if not (np.isfinite(v) and v > 0):
-            raise argparse.ArgumentTypeError(f"{name} must be a {kind.__name__} > 0; got {text!r}")
-        return v
-    return parse
+from warpgecko.cli import device, positive
 
 
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, help="output folder")
-    ap.add_argument("--device", default="auto", help="cpu, cuda, cuda:N or auto (cuda when available)")
+    ap.add_argument("--device", type=device, default="auto", help="cpu, cuda, cuda:N or auto (cuda when available)")
     ap.add_argument("--solver", choices=["relax", "newton"], default="relax",
                     help="relax: dynamic relaxation; newton: each step relaxed to 1e-4, then Newton "
                          "(the paper's tangent for --adhesion paper); relaxation where Newton fails (jumps)")

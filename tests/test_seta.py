@@ -42,7 +42,8 @@ def test_soft_seta_pull_through_many_releases_stays_finite(law):
     assert all(np.isfinite(r.P) and np.isfinite(r.state.positions()).all() for r in res.rows)
     assert all(b <= a for a, b in zip(n_att, n_att[1:]))  # pulling never re-attaches a tip
     assert n_att[0] == 256 and n_att[-1] == 0
-    assert max(r.switched for r in res.rows) >= 2  # several tips released within one step
+    print("tips switched per solve:", [r.switched for r in res.rows if r.switched])
+    assert max(r.switched for r in res.rows) >= 10  # many tips released within one step (a hard case)
     assert sum(r.branch == "cascade" for r in res.rows) >= 3
     assert max(r.residual for r in res.rows) <= 1e-6
     assert max(r.P for r in pull) > 0

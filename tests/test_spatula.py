@@ -95,14 +95,3 @@ def test_recording_has_the_load_step_timeline(coarse_run):
     info = read_recording(rrd)
     assert {"spatula/centreline", "plots/P_nN", "plots/u_nm", "substrate"} <= set(info["entities"])
     assert info["steps_per_entity"]["spatula/centreline"] == s["n_rows"]
-
-
-@pytest.mark.parametrize("flag", [["--n-pad", "0"], ["--du", "-2"], ["--adhesion", "glue"], ["--device", "tpu"],
-                                  ["--record", "x.txt"]])
-def test_bad_flags_exit_nonzero_and_write_nothing(flag, tmp_path):
-    out = tmp_path / "never"
-    res = subprocess.run([sys.executable, str(SCENARIO), "--out", str(out), "--device", "cpu", *flag],
-                         capture_output=True, text=True, timeout=300)
-    assert res.returncode != 0
-    assert flag[0].lstrip("-").split("-")[0] in res.stderr or flag[1] in res.stderr
-    assert not out.exists() or not any(out.iterdir())

@@ -61,7 +61,12 @@ class RodNetwork:
         return len(self._edges) - 1
 
     def frame_of(self, edge: int) -> int:
+        """The frame carried by ``edge``."""
         return self._edges[edge][2]
+
+    def edge_nodes(self, edge: int) -> tuple[int, int]:
+        """The nodes (i, j) that ``edge`` joins, from i to j."""
+        return self._edges[edge][:2]
 
     def add_hinge(self, edge_a: int, edge_b: int) -> int:
         """Join the frames of two edges that meet at a node (series bending/twisting stiffness)."""

@@ -55,7 +55,7 @@ def write_json(path, data: dict) -> None:
 
 def write_csv(path, rows: list[dict]) -> None:
     with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))
+        w = csv.DictWriter(fh, fieldnames=list(dict.fromkeys(k for r in rows for k in r)))
         w.writeheader()
         for r in rows:
             w.writerow({k: _plain(v) for k, v in r.items()})

@@ -136,7 +136,11 @@ class Pulloff:
         return float(np.abs(b.state.positions() - a.state.positions()).max())
 
     def _jumped(self, a: Row, b: Row) -> bool:
-        return self._moved(a, b) > self.cfg.jump_factor * abs(b.z - a.z) + self.cfg.jump_floor
+        """A jump between neighbouring steps: the spatula moved, or its adhered length changed
+        (zipping of a pad that hovered just above the substrate), by more than
+        jump_factor x |dz| + jump_floor (nm)."""
+        limit = self.cfg.jump_factor * abs(b.z - a.z) + self.cfg.jump_floor
+        return self._moved(a, b) > limit or abs(b.adhered - a.adhered) > limit
 
     @staticmethod
     def _predict(last: Row, prev: Row | None, z: float):
@@ -154,6 +158,22 @@ class Pulloff:
         st.q.assign(so3.quat_mul(so3.quat_from_rotvec(s * dq), q1))
         return st
 
+    def _start(self, last: Row, prev: Row | None, z: float):
+        """The start of the step to z: the secant prediction, unless the last state itself has the
+        smaller residual there (after a zipping event the extrapolation would push the pad into
+        the substrate)."""
+        guess = self._predict(last, prev, z)
+        if guess is last.state:
+            return guess
+        self.ctl.set_displacement((0.0, 0.0, z))
+        return min((guess, last.state), key=self._residual_at)
+
+    def _residual_at(self, state) -> float:
+        sc = self.sp.scene
+        st = state.copy()
+        sc.apply_constraints(st, self.ctl)
+        return float(sc.residual(*sc.evaluate_forces(st, self.ctl)).max())
+
     # ------------------------------------------------------------------ a branch with jumps
     def advance(self, rows: list[Row], z_to: float, dz: float, branch: str, jump_label: str, after: str,
                 stop=None, on_jump=None) -> tuple[list[Row], int | None]:
@@ -168,7 +188,7 @@ class Pulloff:
             if sgn * (z_to - last.z) <= 1e-9 or (stop is not None and stop(last)):
                 break
             z = last.z + sgn * min(dz, abs(z_to - last.z))
-            new = self.solve(z, self._predict(last, prev, z), branch)
+            new = self.solve(z, self._start(last, prev, z), branch)
             if jump_at is None and self._jumped(last, new):
                 # locate the jump: lo stays on the branch; a midpoint that jumps, or whose solve does
                 # not converge (the slowing down next to a fold), lies beyond it and is not recorded
@@ -248,23 +268,38 @@ class Pulloff:
         return PulloffResult(out, z_B, self.sp.clamp_height0 + z_B, labels, time.perf_counter() - t0)
 
     def _find_zero(self, start: Row) -> Row:
-        """Secant / bisection on the clamp displacement for P = 0 on the adhered branch."""
+        """State B: P = 0 on the adhered branch. Steps towards P = 0 from ``start``; a sign change is
+        refined by secant steps alternating with bisection. A bracket that shrinks below 1e-4 nm
+        without |P| <= P_tol holds a jump (a further zipping event, not a zero): the search goes on
+        from the state past it."""
         cfg = self.cfg
         a = start
-        step = -cfg.du if a.P > 0 else cfg.du
-        b = self.solve(a.z + step, a.state, "approach")
-        while np.sign(b.P) == np.sign(a.P):
-            a, b = b, self.solve(b.z + step, b.state, "approach")
-        for _ in range(60):
+        for _ in range(cfg.max_steps):
+            step = -cfg.du if a.P > 0 else cfg.du
+            b = self.solve(a.z + step, a.state, "approach")
             if abs(b.P) <= cfg.P_tol:
                 return b
-            z = b.z - b.P * (b.z - a.z) / (b.P - a.P)
+            if np.sign(b.P) != np.sign(a.P):
+                found = self._refine_zero(a, b)
+                if found is not None:
+                    return found
+            a = b
+        raise NotConverged(f"state B (P = 0) not found within {cfg.max_steps} steps of {cfg.du} nm")
+
+    def _refine_zero(self, a: Row, b: Row) -> Row | None:
+        """The zero of P between rows a and b of opposite sign, or None where P jumps there."""
+        for k in range(200):
             lo, hi = sorted([a.z, b.z])
-            if not lo < z < hi:
-                z = 0.5 * (a.z + b.z)
+            if hi - lo < 1e-4:
+                return None
+            z = b.z - b.P * (b.z - a.z) / (b.P - a.P)
+            if k % 2 or not lo < z < hi:
+                z = 0.5 * (lo + hi)
             c = self.solve(z, a.state if abs(a.z - z) < abs(b.z - z) else b.state, "approach")
+            if abs(c.P) <= self.cfg.P_tol:
+                return c
             a, b = (a, c) if np.sign(c.P) != np.sign(a.P) else (b, c)
-        raise NotConverged("state B (P = 0) not found")
+        return None
 
 
 def _relabel(row: Row, branch: str) -> Row:

@@ -242,7 +242,7 @@ def build_seta(params: SetaParams | None = None, copies: int = 1, dtype="float64
         pts = bt.start[k] + s * (bt.end[k] - bt.start[k])
         edges = net.add_polyline(pts, sections[lv], mat, d1=d1, start_node=start_node)
         branch_edges[k] = edges
-        end_node[k] = net._edges[edges[-1]][1]
+        end_node[k] = net.edge_nodes(edges[-1])[1]
         if par >= 0:
             net.add_hinge(int(branch_edges[par, -1]), edges[0])
     top_frame = net.add_boundary_frame(int(branch_edges[0, 0]))

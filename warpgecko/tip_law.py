@@ -73,6 +73,10 @@ class TipLaw:
         """Fit the branches of a ``warpgecko.pulloff.PulloffResult``: A-B and B-C from the pull,
         D-E from the push back."""
         rows, lab = result.rows, result.labels
+        missing = [k for k in "ACDE" if k not in lab]
+        if missing:
+            raise ValueError(f"the pull-off result lacks state(s) {', '.join(missing)} (run the protocol with "
+                             "push_back=True through the jump-to-contact D); the tip law needs A, C, D and E")
         pull = [(result.u(r), r.P) for r in rows if r.branch == "A-C"]
         ab = [x for x in pull if x[0] <= 0.0]
         bc = [x for x in pull if x[0] >= 0.0]

@@ -150,6 +150,13 @@ class Relaxation:
         wp.copy(self.f, self.f_const)
         wp.copy(self.tau, self.tau_const)
 
+    def _kinetic_energy(self) -> float:
+        """1/2 sum m v.v + 1/2 sum J w.w with the fictitious masses (all copies)."""
+        d = self.dofs
+        v2 = np.sum(self.st.v.numpy().reshape(-1, 3) ** 2, axis=1)
+        w2 = np.sum(self.st.w.numpy().reshape(-1, 3) ** 2, axis=1)
+        return 0.5 * float(d.node_mass.numpy() @ v2 + d.frame_mass.numpy() @ w2)
+
     def _residual_here(self):
         f, tau = self.scene.evaluate_forces(self.st, self.ctl)
         return self.scene.residual(f, tau)
@@ -174,6 +181,7 @@ class Relaxation:
         self._reset_dynamics()
         res = self._residual_here()
         history, total, recoveries, message = [float(res.max())], 0, 0, ""
+        kinetic = [0.0]
         converged = bool(np.all(res <= self.tol))
         backup = self.st.copy()
         while not converged:
@@ -194,6 +202,7 @@ class Relaxation:
                 res = self._residual_here()
             else:
                 history.append(float(res.max()))
+                kinetic.append(self._kinetic_energy())
                 converged = bool(np.all(res <= self.tol))
                 backup.assign(self.st)
                 if progress is not None:
@@ -202,4 +211,5 @@ class Relaxation:
                 gershgorin_masses(sc, self.st, self.dofs.node_mass, self.dofs.frame_mass, safety)
                 self._reset_dynamics()
         return SolveResult(converged=converged, iterations=total, residual=res, method=f"relax-{self.method}",
-                           message=message, history=history, wall_s=time.perf_counter() - t0, state=self.st.copy())
+                           message=message, history=history, kinetic_energy=kinetic, wall_s=time.perf_counter() - t0,
+                           state=self.st.copy())

@@ -17,6 +17,8 @@ class SolveResult:
     converged: every copy reached the tolerance at the returned state (checked there, not lagged).
     residual: the scene's dimensionless residual per copy at the returned state.
     history: the largest residual over copies after each Newton iteration or relaxation chunk.
+    kinetic_energy: relaxation only: the fictitious kinetic energy (aJ per unit dt^2, summed over
+        copies) at the start and after each chunk; empty for Newton.
     state: the final state; an equilibrium only if ``converged``.
     """
 
@@ -26,6 +28,7 @@ class SolveResult:
     method: str
     message: str = ""
     history: list[float] = field(default_factory=list)
+    kinetic_energy: list[float] = field(default_factory=list)
     wall_s: float = 0.0
     state: object = None
     rates: list[float] = field(default_factory=list)  # Newton: measured orders of convergence
