@@ -15,6 +15,7 @@ DIR/accuracy_vs_time.json and DIR/accuracy_vs_time.png (error against time, one 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 
@@ -42,8 +43,12 @@ def parser():
     ap.add_argument("--presets", type=subset("--presets", ("fast", "default", "reference"), empty_ok=True),
                     default=["fast", "default", "reference"],
                     help="named presets (warpgecko.presets) to run as they are, comma-separated; '' for none")
-    ap.add_argument("--families", type=subset("--families", FAMILIES), default=list(FAMILIES),
-                    help="which sweeps to run (the reference always runs)")
+    ap.add_argument("--families", type=subset("--families", FAMILIES, empty_ok=True), default=list(FAMILIES),
+                    help="which sweeps to run, comma-separated ('' for none)")
+    ap.add_argument("--reference-from", metavar="JSON",
+                    help="take the reference from an earlier run's accuracy_vs_time.json instead of running it")
+    ap.add_argument("--merge", nargs="*", default=[], metavar="JSON",
+                    help="add the rows of earlier runs (their accuracy_vs_time.json, same device) to this one's")
     ap.add_argument("--quiet", action="store_true")
     return ap
 
@@ -53,7 +58,7 @@ def run_one(setting, device, du, progress):
     overrides the sweep's."""
     import warp as wp  # noqa: F401
 
-    from warpgecko import Newton, Relaxation, RelaxThenNewton
+    from warpgecko import Relaxation, RelaxThenNewton
     from warpgecko.pulloff import Pulloff, PulloffConfig, summary
     from warpgecko.spatula import SpatulaParams, build_spatula
 
@@ -66,8 +71,8 @@ def run_one(setting, device, du, progress):
         sp = build_spatula(SpatulaParams(n_pad=n_pad, n_shaft=n_shaft), dtype=setting["dtype"], device=device)
         relax = Relaxation(sp.scene, method=setting["method"], tol=setting["tol"])
         if setting["solver"] == "newton":  # Newton (exact tangent) polishing a loose relaxation
-            relax = RelaxThenNewton(Relaxation(sp.scene, method=setting["method"], tol=1e-4),
-                                    Newton(sp.scene, max_iter=30, tangent="exact"), relax)
+            relax = RelaxThenNewton.on(sp.scene, method=setting["method"], tol=setting["tol"], tangent="exact",
+                                       max_newton_iter=30)
         res = Pulloff(sp, relax, config=PulloffConfig(du=du, push_back=False), progress=progress).run()
         s = summary(res, sp)
         row.update(ok=True, P_max_nN=s["P_max_nN"], u_jump_off_nm=s["u_jump_off_nm"], u_at_P_max_nm=s["u_at_P_max_nm"],
@@ -105,33 +110,68 @@ def main(argv=None) -> int:
         plan += [dict(base, family="preset", preset=name, **spatula_preset(name))]
     plan = [s for s in plan if s["family"] == "reference" or s["family"] in args.families]
     rows = []
+    if args.reference_from:
+        with open(args.reference_from) as fh:
+            rows.append(json.load(fh)["reference"])
+        plan = plan[1:]
     for k, setting in enumerate(plan):
         row = run_one(setting, device, args.du, progress=not args.quiet)
         rows.append(row)
         print(f"[{k + 1}/{len(plan)}] {row['family']:9s} {row['solver']:6s} {row['method']:7s} n_pad={row['n_pad']:4d} "
               f"tol={row['tol']:.0e} {row['dtype']}: ok={row['ok']} P_max={row['P_max_nN']} "
               f"u_C={row['u_jump_off_nm']} wall={row['wall_s']:.1f}s {row['message'][:120]}", flush=True)
-    ref = rows[0]
-    if not ref["ok"]:
-        print("the reference run failed:", ref["message"], file=sys.stderr)
+    if not rows[0]["ok"]:
+        print("the reference run failed:", rows[0]["message"], file=sys.stderr)
         return 1
+    for path in args.merge:  # rows of earlier runs (other meshes, other machines' time is not mixed)
+        with open(path) as fh:
+            rows += [dict(r, family=r["family"] if r["family"] != "reference" else "newton")
+                     for r in json.load(fh)["rows"] if r["device"] == device and r != rows[0]]
+    rows = [r for r in rows if r["family"] != "preset" or matches_preset(r) == r["preset"]]  # drop stale presets
     for r in rows:
-        r["err_P_max_rel"] = abs(r["P_max_nN"] - ref["P_max_nN"]) / ref["P_max_nN"] if r["ok"] else None
-        r["err_u_jump_off_nm"] = abs(r["u_jump_off_nm"] - ref["u_jump_off_nm"]) if r["ok"] else None
+        r["preset"] = matches_preset(r)
+    errors(rows)
+    ref = rows[0]
     with staged_output(args.out) as tmp:
         write_csv(tmp / "accuracy_vs_time.csv", rows)
         write_json(tmp / "accuracy_vs_time.json", {"reference": ref, "rows": rows, "environment": environment(device)})
         plot(rows, tmp / "accuracy_vs_time.png", device)
-    print(f"\nreference: Newton, {ref_mesh} pad elements: P_max = {ref['P_max_nN']:.4f} nN, "
+    print(f"\nreference: Newton, {ref['n_pad']} pad elements: P_max = {ref['P_max_nN']:.4f} nN, "
           f"u_jump_off = {ref['u_jump_off_nm']:.2f} nm ({device})")
-    print(f"{'family':10s}{'setting':34s}{'err P_max':>11s}{'err u_C nm':>11s}{'wall s':>9s}")
+    print(f"{'family':10s}{'setting':36s}{'err P_max':>11s}{'solver err':>11s}{'err u_C nm':>11s}{'wall s':>9s}")
     for r in rows[1:]:
         s = f"{r['solver']}/{r['method']} n={r['n_pad']} tol={r['tol']:.0e} {r['dtype']}"
         if r["ok"]:
-            print(f"{r['family']:10s}{s:34s}{r['err_P_max_rel']:11.2e}{r['err_u_jump_off_nm']:11.3f}{r['wall_s']:9.1f}")
+            solver = f"{r['err_P_max_same_mesh_rel']:11.2e}" if r["err_P_max_same_mesh_rel"] is not None else f"{'':11s}"
+            print(f"{r['family']:10s}{s:36s}{r['err_P_max_rel']:11.2e}{solver}{r['err_u_jump_off_nm']:11.3f}"
+                  f"{r['wall_s']:9.1f}")
         else:
-            print(f"{r['family']:10s}{s:34s}{'failed':>11s}{'':>11s}{r['wall_s']:9.1f}  {r['message'][:60]}")
+            print(f"{r['family']:10s}{s:36s}{'failed':>11s}{'':>22s}{r['wall_s']:9.1f}  {r['message'][:60]}")
     return 0
+
+
+def matches_preset(row) -> str:
+    """The name of the preset (warpgecko.presets) whose settings ``row`` ran, or ''."""
+    from warpgecko.presets import SPATULA
+
+    for name, p in SPATULA.items():
+        if all(row.get(k) == v for k, v in p.items() if k not in ("n_shaft", "du")) and \
+                row.get("du_nm") == p["du"] and row.get("n_shaft") == p["n_shaft"] and row.get("dtype") == "float64":
+            return name
+    return ""
+
+
+def errors(rows):
+    """Errors against the reference (rows[0]: the finest mesh), and the solver's own error: against
+    Newton on the same mesh (None where no such run exists)."""
+    ref = rows[0]
+    newton = {r["n_pad"]: r for r in rows if r["solver"] == "newton" and r["ok"]}
+    for r in rows:
+        same = newton.get(r["n_pad"])
+        r["err_P_max_rel"] = abs(r["P_max_nN"] - ref["P_max_nN"]) / ref["P_max_nN"] if r["ok"] else None
+        r["err_u_jump_off_nm"] = abs(r["u_jump_off_nm"] - ref["u_jump_off_nm"]) if r["ok"] else None
+        r["err_P_max_same_mesh_rel"] = (abs(r["P_max_nN"] - same["P_max_nN"]) / same["P_max_nN"]
+                                        if r["ok"] and same is not None and r["solver"] != "newton" else None)
 
 
 def plot(rows, path, device):
@@ -142,25 +182,29 @@ def plot(rows, path, device):
 
     style = {"mesh": ("o", "tab:blue"), "newton": ("s", "tab:green"), "tolerance": ("^", "tab:orange"),
              "variant": ("D", "tab:purple"), "float32": ("x", "tab:red"), "preset": ("*", "black")}
-    fig, ax = plt.subplots(figsize=(8, 5.5))
-    for fam, (mk, col) in style.items():
-        pts = [r for r in rows if r["family"] == fam and r["ok"]]
-        if not pts:
-            continue
-        ax.scatter([r["wall_s"] for r in pts], [max(r["err_P_max_rel"], 1e-7) for r in pts], marker=mk, color=col,
-                   label=fam, s=50)
-        for r in pts:
-            lab = {"mesh": f"{r['n_pad']}", "newton": f"N{r['n_pad']}", "tolerance": f"{r['tol']:.0e}",
-                   "variant": r["method"], "float32": "f32", "preset": r.get("preset", "")}[fam]
-            ax.annotate(lab, (r["wall_s"], max(r["err_P_max_rel"], 1e-7)), textcoords="offset points",
-                        xytext=(4, 4), fontsize=7)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel(f"wall time of the pull-off to release (s, {device})")
-    ax.set_ylabel("relative error in P_max vs the finest Newton reference")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    ax.set_title("spatula pull-off: accuracy against time (numbers: pad elements / tolerance)")
+    fig, axes = plt.subplots(1, 2, figsize=(14, 5.5))
+    for ax, key, what in ((axes[0], "err_P_max_rel", "against the finest Newton reference (mesh + solver)"),
+                          (axes[1], "err_P_max_same_mesh_rel", "against Newton on the same mesh (solver only)")):
+        for fam, (mk, col) in style.items():
+            pts = [r for r in rows if r["family"] == fam and r["ok"] and r[key] is not None]
+            if not pts:
+                continue
+            ax.scatter([r["wall_s"] for r in pts], [max(r[key], 1e-8) for r in pts], marker=mk, color=col,
+                       label=fam, s=50)
+            for r in pts:
+                lab = {"mesh": f"{r['n_pad']}", "newton": f"N{r['n_pad']}", "tolerance": f"{r['tol']:.0e}",
+                       "variant": r["method"], "float32": "f32", "preset": ""}[fam]
+                lab = f"{lab} ({r['preset']})" if r.get("preset") else lab
+                ax.annotate(lab, (r["wall_s"], max(r[key], 1e-8)), textcoords="offset points", xytext=(4, 4),
+                            fontsize=7)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(f"wall time of the pull-off to release (s, {device})")
+        ax.set_ylabel("relative error in P_max")
+        ax.set_title(what, fontsize=10)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    fig.suptitle("spatula pull-off: accuracy against time (labels: pad elements, tolerance, variant, preset)")
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)

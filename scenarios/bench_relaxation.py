@@ -136,9 +136,10 @@ def main(argv=None) -> int:
                       f"{row['node_it_per_s']:.3g} node-it/s", flush=True)
                 cap = int(args.max_solve_s / (us * 1e-6))
                 if B > 1 and b1_its.get((n, meth), cap + 1) > cap:
-                    notes.append(f"time to equilibrium not run for {device} n={n} B={B} {meth}: batch 1 needed "
-                                 f"{b1_its.get((n, meth), 'more than the cap of')} iterations, x {us:.0f} us/iter "
-                                 f"> --max-solve-s {args.max_solve_s:g}")
+                    need = b1_its.get((n, meth), cap + 1)
+                    need = f"needed {need}" if need <= cap else "did not converge within the cap of"
+                    notes.append(f"time to equilibrium not run for {device} n={n} B={B} {meth}: batch 1 {need} "
+                                 f"iterations, x {us:.0f} us/iter > --max-solve-s {args.max_solve_s:g}")
                     continue
                 wall, r = solve_time(c, meth, args.tol, cap)
                 if B == 1:

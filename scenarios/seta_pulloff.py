@@ -66,7 +66,7 @@ def main(argv=None) -> int:
     import warp as wp
 
     wp.config.quiet = True
-    from warpgecko import Newton, Relaxation, RelaxThenNewton
+    from warpgecko import Relaxation, RelaxThenNewton
     from warpgecko.device import resolve_device
     from warpgecko.outputs import environment, staged_output, write_csv, write_json
     from warpgecko.plots import seta_figure
@@ -101,11 +101,9 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     with staged_output(out_dir) as tmp:
         ss = build_seta_scene(params, law, device=device)
-        relax = Relaxation(ss.scene, method="viscous", tol=args.tol)
-        solver = relax
+        solver = Relaxation(ss.scene, method="viscous", tol=args.tol)
         if args.solver == "newton":  # every step relaxed loosely, then solved by Newton
-            solver = RelaxThenNewton(Relaxation(ss.scene, method="viscous", tol=max(args.tol, 1e-4)),
-                                     Newton(ss.scene), relax)
+            solver = RelaxThenNewton.on(ss.scene, tol=args.tol)
         result = SetaPulloff(ss, solver, SetaConfig(du=du, u_max=u_max), progress=not args.quiet).run()
         wall = time.perf_counter() - t0
         out = summary(result, ss, law)

@@ -25,10 +25,11 @@ def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, help="output folder")
     ap.add_argument("--device", type=device, default="auto", help="cpu, cuda, cuda:N or auto (cuda when available)")
-    ap.add_argument("--solver", choices=["relax", "newton"], default="relax",
+    ap.add_argument("--solver", choices=["relax", "newton"],
                     help="relax: dynamic relaxation; newton: each step relaxed to 1e-4, then Newton "
-                         "(the paper's tangent for --adhesion paper); relaxation where Newton fails (jumps)")
-    ap.add_argument("--method", choices=["viscous", "kinetic", "fire"], help="relaxation damping")
+                         "(the paper's tangent for --adhesion paper); relaxation where Newton fails (jumps). "
+                         "Default: the preset's")
+    ap.add_argument("--method", choices=["viscous", "kinetic", "fire"], help="relaxation damping (default: the preset's)")
     ap.add_argument("--adhesion", choices=["paper", "consistent"], default="paper")
     ap.add_argument("--quadrature", choices=["exact", "gauss"], default="exact")
     ap.add_argument("--accuracy", choices=["fast", "default", "reference"], default="default",
@@ -94,11 +95,9 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     with staged_output(args.out) as tmp:
         sp = build_spatula(params, device=device)
-        relax = Relaxation(sp.scene, method=args.method, tol=args.tol)
-        solver = relax
+        solver = Relaxation(sp.scene, method=args.method, tol=args.tol)
         if args.solver == "newton":  # every step relaxed loosely, then solved by Newton
-            solver = RelaxThenNewton(Relaxation(sp.scene, method=args.method, tol=max(args.tol, 1e-4)),
-                                     Newton(sp.scene, max_iter=100), relax)
+            solver = RelaxThenNewton.on(sp.scene, method=args.method, tol=args.tol)
         result = Pulloff(sp, solver, config=PulloffConfig(du=args.du), progress=not args.quiet).run()
         wall = time.perf_counter() - t0
         out = summary(result, sp)

@@ -48,7 +48,7 @@ def coarse_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("spatula")
     rrd = out / "spatula.rrd"
     cmd = [sys.executable, str(SCENARIO), "--out", str(out), "--device", "cpu", "--n-pad", "40", "--n-shaft", "8",
-           "--du", "5", "--quiet", "--newton-check", "--record", str(rrd)]
+           "--du", "5", "--solver", "relax", "--quiet", "--newton-check", "--record", str(rrd)]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
     assert res.returncode == 0, res.stderr[-3000:]
     return out, rrd, json.loads((out / "spatula_pulloff.json").read_text())

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import time
 
+from .newton import Newton
+from .relaxation import Relaxation
 from .result import SolveResult
 
 
@@ -16,6 +18,15 @@ class RelaxThenNewton:
     def __init__(self, loose_relaxation, newton, strict_relaxation=None):
         self.loose, self.newton, self.strict = loose_relaxation, newton, strict_relaxation
         self.scene = newton.scene
+
+    @classmethod
+    def on(cls, scene, method: str = "viscous", tol: float = 1e-6, loose_tol: float = 1e-4,
+           tangent: str = "effects", max_newton_iter: int = 100) -> "RelaxThenNewton":
+        """Relaxation (``method``) to ``max(tol, loose_tol)``, then Newton (``tangent``); if Newton
+        fails, relaxation to ``tol``."""
+        strict = Relaxation(scene, method=method, tol=tol)
+        loose = Relaxation(scene, method=method, tol=max(tol, loose_tol))
+        return cls(loose, Newton(scene, max_iter=max_newton_iter, tangent=tangent), strict)
 
     def solve(self, state, control, max_iter: int | None = None) -> SolveResult:
         t0 = time.perf_counter()
