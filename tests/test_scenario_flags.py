@@ -34,3 +34,22 @@ def test_bad_flag_is_named_and_nothing_is_written(script, flag, tmp_path):
     assert res.returncode != 0
     assert flag[0] in res.stderr or flag[0].lstrip("-").replace("-", "_") in res.stderr, res.stderr[-2000:]
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_a_killed_run_leaves_nothing_half_written(tmp_path):
+    """SIGTERM during the computation: the staging folder and the folders the run created go."""
+    import signal
+    import time
+
+    out = tmp_path / "a" / "b"
+    proc = subprocess.Popen([sys.executable, str(SCENARIOS / "spatula_pulloff.py"), "--out", str(out), "--n-pad", "40",
+                             "--n-shaft", "8", "--device", "cpu", "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while not (out.exists() and any(out.iterdir())) and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    assert proc.poll() is None, "the run ended before it could be killed"
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=60) != 0
+    assert not (tmp_path / "a").exists()

@@ -6,7 +6,9 @@ import json
 import os
 import platform
 import shutil
+import signal
 import tempfile
+import threading
 from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
@@ -20,19 +22,29 @@ def staged_output(out_dir):
     succeeds. On any failure the staging folder (and ``out_dir`` if this call created it empty) is
     removed, so a failed run leaves nothing half-written."""
     out = Path(out_dir)
-    created = not out.exists()
+    missing = [p for p in (out, *out.parents) if not p.exists()]  # the folders this call creates
     out.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if in_main else None  # a kill cleans up too
     try:
         yield tmp
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
-        if created and not any(out.iterdir()):
-            out.rmdir()
+        for p in missing:
+            if p.exists() and not any(p.iterdir()):
+                p.rmdir()
         raise
+    finally:
+        if in_main:
+            signal.signal(signal.SIGTERM, previous)
     for f in tmp.iterdir():
         os.replace(f, out / f.name)
     tmp.rmdir()
+
+
+def _terminate(signum, frame):
+    raise SystemExit(128 + signum)
 
 
 def _plain(x):
