@@ -29,6 +29,9 @@ def parser() -> argparse.ArgumentParser:
                     help="relax: dynamic relaxation; newton: each step relaxed to 1e-4, then Newton "
                          "(the paper's tangent for --adhesion paper); relaxation where Newton fails (jumps). "
                          "Default: the preset's")
+    ap.add_argument("--tangent", choices=["effects", "exact"], default="effects",
+                    help="Newton's tangent: each effect's own (paper adhesion: the paper's approximate tangent, "
+                         "eqs. 25-29) or the exact Jacobian of the same residual (quadratic convergence)")
     ap.add_argument("--method", choices=["viscous", "kinetic", "fire"], help="relaxation damping (default: the preset's)")
     ap.add_argument("--adhesion", choices=["paper", "consistent"], default="paper")
     ap.add_argument("--quadrature", choices=["exact", "gauss"], default="exact")
@@ -97,13 +100,14 @@ def main(argv=None) -> int:
         sp = build_spatula(params, device=device)
         solver = Relaxation(sp.scene, method=args.method, tol=args.tol)
         if args.solver == "newton":  # every step relaxed loosely, then solved by Newton
-            solver = RelaxThenNewton.on(sp.scene, method=args.method, tol=args.tol)
+            solver = RelaxThenNewton.on(sp.scene, method=args.method, tol=args.tol, tangent=args.tangent)
         result = Pulloff(sp, solver, config=PulloffConfig(du=args.du), progress=not args.quiet).run()
         wall = time.perf_counter() - t0
         out = summary(result, sp)
         law = TipLaw.from_pulloff(result)
         out.update({"solver": args.solver, "relaxation_method": args.method, "relaxation_tol": args.tol,
-                    "device": device, "wall_s": wall, "du_nm": args.du, "accuracy": args.accuracy, "paper": {
+                    "device": device, "wall_s": wall, "newton_tangent": args.tangent, "du_nm": args.du,
+                    "accuracy": args.accuracy, "paper": {
                         "P_max_nN": 7.9, "u_release_nm": 180.0, "H_sp_nm": 670.0, "pad_area_um2": 0.055,
                         "rigid_pulloff_uN": 6.8},
                     "tip_law": law.to_dict(), "params": params.as_dict(), "environment": environment(device)})

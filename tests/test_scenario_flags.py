@@ -11,7 +11,7 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 BAD = {
     "spatula_pulloff.py": [["--n-pad", "0"], ["--n-shaft", "-3"], ["--du", "-2"], ["--tol", "nan"],
                            ["--adhesion", "glue"], ["--solver", "euler"], ["--method", "leapfrog"],
-                           ["--accuracy", "perfect"], ["--quadrature", "simpson"], ["--device", "tpu"],
+                           ["--accuracy", "perfect"], ["--tangent", "secant"], ["--quadrature", "simpson"], ["--device", "tpu"],
                            ["--record", "x.txt"]],
     "seta_pulloff.py": [["--du", "0"], ["--u-max", "-1"], ["--n-per-branch", "0"], ["--tol", "inf"],
                         ["--spatula-n-pad", "2.5"], ["--solver", "euler"], ["--device", "cuda:x"],
