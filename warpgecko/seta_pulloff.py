@@ -67,12 +67,16 @@ class SetaRow:
 class SetaConfig:
     du: float = 20.0  # nm
     u_max: float = 10000.0  # nm
-    steps_after_release: int = 2
+    # steps pulled after the last tip let go (P = 0 there): relaxing the free, floppy soft seta took
+    # minutes per step on the CPU (2026-12-15), so the curve ends at the release by default
+    steps_after_release: int = 0
     max_cascade: int = 2000
 
     def __post_init__(self):
         positive("du (nm)", self.du)
         positive("u_max (nm)", self.u_max)
+        if not (isinstance(self.steps_after_release, int) and self.steps_after_release >= 0):
+            raise ValueError(f"steps_after_release must be an integer >= 0; got {self.steps_after_release!r}")
 
 
 @dataclass
