@@ -29,6 +29,7 @@ CASES = {
     "du": lambda s: PulloffConfig(du=0.0),
     "u_push": lambda s: PulloffConfig(u_push=10.0),
     "du (nm)": lambda s: SetaConfig(du=0.0),
+    "steps_after_release": lambda s: SetaConfig(steps_after_release=-1),
     "method": lambda s: Relaxation(s, method="leapfrog"),
     "tol (relative residual)": lambda s: Relaxation(s, tol=0.0),
     "max_iter": lambda s: Relaxation(s, max_iter=0),
