@@ -31,8 +31,10 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", required=True, help="output folder")
     ap.add_argument("--soft", action="store_true", help="the soft seta: D0 and heights x 1.5, radii and E / 1.5")
     ap.add_argument("--device", type=device, default="auto", help="cpu, cuda, cuda:N or auto")
-    ap.add_argument("--solver", choices=["relax", "newton"], default="relax",
-                    help="relax: dynamic relaxation (viscous); newton: each step relaxed to 1e-4, then Newton")
+    ap.add_argument("--solver", choices=["relax", "newton"], default="newton",
+                    help="newton (default): each step relaxed to 1e-4 (through the jump-offs), then Newton; "
+                         "relax: dynamic relaxation alone (viscous). Stiff seta on a 2-core CPU: 258 s against "
+                         "2062 s, the same P_max to 3e-7 (docs/benchmarks.md)")
     ap.add_argument("--spatula", metavar="DIR", help="reuse the spatula result in DIR (spatula_pulloff.json)")
     ap.add_argument("--spatula-n-pad", type=positive(int, "--spatula-n-pad"), default=300,
                     help="pad elements of the spatula run when --spatula is not given")
