@@ -117,6 +117,7 @@ class Newton:
                              so3.rotvec_from_quat(so3.quat_mul(q_new, so3.quat_conj(q_old))).ravel()])
         message, converged, it = "", False, 0
         if np.abs(dc).max() > 0.0:
+            _, res_plain = self._forces(st, control)  # the clamped DOFs moved alone
             st.x.assign(x_old)
             st.q.assign(q_old)
             g, _ = self._forces(st, control)
@@ -129,9 +130,6 @@ class Newton:
             dx, dth = self._split(full)
             self._place(st, x_old, q_old, dx, dth, 1.0)
             g, res = self._forces(st, control)
-            st_plain = state.copy()
-            sc.apply_constraints(st_plain, control)
-            g_plain, res_plain = self._forces(st_plain, control)
             if not (np.all(np.isfinite(g)) and res.max() < res_plain.max()):  # keep the better start
                 st.x.assign(x_new)
                 st.q.assign(q_new)
