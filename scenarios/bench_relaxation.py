@@ -114,6 +114,10 @@ def main(argv=None) -> int:
     methods = args.methods
     rows, notes = [], []
     ref = {}
+    compare = {}
+    if gpu and args.compare_cpu:  # first: the check that matters most on a machine held for minutes
+        compare = compare_cpu_gpu(device)
+        print("cpu vs gpu:", compare, flush=True)
     for n in nodes:
         wall, its, x = newton_reference(n)
         ref[n] = x
@@ -183,10 +187,6 @@ def main(argv=None) -> int:
                           f"tip error {tt['tip_error_rel']:.1e}", flush=True)
                 except Exception as exc:  # report, do not hide
                     notes.append(f"PyElastica n={n} failed: {type(exc).__name__}: {exc}")
-    compare = {}
-    if gpu and args.compare_cpu:
-        compare = compare_cpu_gpu(device)
-        print("cpu vs gpu:", compare, flush=True)
     with staged_output(args.out) as tmp:
         write_json(tmp / "bench_relaxation.json", {"rows": rows, "notes": notes, "cpu_vs_gpu": compare,
                                                     "tip_force_nN": P_TIP, "tol": args.tol,
@@ -217,11 +217,13 @@ def compare_cpu_gpu(device) -> dict:
                 m = Model(net, device=dev)
                 sc = Scene(m, [Elasticity(m), PointLoad(m, leaves, (5.0, 0.0, 2.0))], [Clamp(m, [top], [bf])],
                            force_scale=5.4, length_scale=400.0)
-            r = Relaxation(sc, method="viscous", tol=1e-11).solve(sc.model.state(), sc.model.control())
+            # as tight as round-off allows: the comparison then measures the devices, not the tolerance
+            tol = max(1e-11, 3.0 * sc.roundoff_floor())
+            r = Relaxation(sc, method="viscous", tol=tol).solve(sc.model.state(), sc.model.control())
             xs.append((r.converged, r.state.positions(), r.iterations))
         size = np.ptp(xs[0][1], axis=0).max()
         out[name] = {"max_diff_rel": float(np.abs(xs[0][1] - xs[1][1]).max() / size),
-                     "converged": [xs[0][0], xs[1][0]], "iterations": [xs[0][2], xs[1][2]]}
+                     "converged": [xs[0][0], xs[1][0]], "iterations": [xs[0][2], xs[1][2]], "tol": tol}
     return out
 
 

@@ -112,8 +112,10 @@ def main(argv=None) -> int:
         out.update({"soft": args.soft, "solver": args.solver, "device": device, "wall_s": wall, "du_nm": du,
                     "relaxation_tol": args.tol, "spatula": str(spatula_dir),
                     "spatula_H_sp_nm": spatula["H_sp_nm"], "params": asdict(params),
-                    "paper": {"P_max_uN": 0.42 if args.soft else 0.44, "u_at_P_max_um": 25.0 if args.soft else 3.0,
-                              "upper_bound_uN": 2.02, "L_se_um": 93.26, "L_sh_um": 64.84},
+                    # the paper gives the geometry of the stiff seta only
+                    "paper": {"P_max_uN": 0.42, "u_at_P_max_um": 25.0, "upper_bound_uN": 2.02} if args.soft else
+                             {"P_max_uN": 0.44, "u_at_P_max_um": 3.0, "upper_bound_uN": 2.02, "L_se_um": 93.26,
+                              "L_sh_um": 64.84},
                     "environment": environment(device)})
         pull = result.pull_rows()
         i_max = int(np.argmax([r.P for r in pull]))
@@ -132,10 +134,11 @@ def main(argv=None) -> int:
         (out_dir / Path(args.record).name).replace(args.record)
     kind = "soft" if args.soft else "stiff"
     print(f"{kind} seta pull-off ({device}, {args.solver}):")
-    for k, ref in (("P_max_uN", out["paper"]["P_max_uN"]), ("u_at_P_max_um", out["paper"]["u_at_P_max_um"]),
-                   ("n_attached_at_P_max", None), ("upper_bound_uN", 2.02), ("L_se_um", 93.26), ("L_sh_um", 64.84)):
-        print(f"  {k:20s} {out[k]:10.4g}" + (f"   (paper {ref})" if ref else ""))
-    print(f"  wall time            {wall:10.1f} s   -> {out_dir}")
+    for k in ("P_max_uN", "u_at_P_max_um", "n_attached_at_P_max", "n_tips_pushed_at_P_max", "upper_bound_uN",
+              "L_se_um", "L_sh_um"):
+        ref = out["paper"].get(k)
+        print(f"  {k:22s} {out[k]:10.4g}" + (f"   (paper {ref})" if ref else ""))
+    print(f"  wall time              {wall:10.1f} s   -> {out_dir}")
     return 0
 
 

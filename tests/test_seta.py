@@ -47,6 +47,11 @@ def test_soft_seta_pull_through_many_releases_stays_finite(law):
     assert sum(r.branch == "cascade" for r in res.rows) >= 3
     assert max(r.residual for r in res.rows) <= 1e-6
     assert max(r.P for r in pull) > 0
+    # the tips are the only loads besides the clamp: their forces add up to the clamp's load, up to
+    # the out-of-balance forces that the tolerance leaves at the free nodes (each <= 1e-6 F_s)
+    bound = ss.model.n_nodes * 1e-6 * ss.scene.force_scale
+    for r in pull:
+        assert abs(ss.tips.tip_forces(r.state).sum() - r.P) <= bound
 
 
 def law_H():

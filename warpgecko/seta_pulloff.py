@@ -144,6 +144,7 @@ def summary(result: SetaResult, ss: SetaScene, law: TipLaw) -> dict:
     rep = ss.seta.report
     n_tips = int(ss.seta.tip_nodes.shape[1])
     first_release = next((r.u for r in result.rows if r.n_attached < n_tips or r.switched), None)
+    tip_P = ss.tips.tip_forces(pull[i].state)
     return {
         "P_max_uN": pull[i].P * 1e-3,
         "u_at_P_max_um": pull[i].u * 1e-3,
@@ -152,6 +153,10 @@ def summary(result: SetaResult, ss: SetaScene, law: TipLaw) -> dict:
         "u_first_release_um": None if first_release is None else first_release * 1e-3,
         "u_all_released_um": next(r.u for r in pull if r.n_attached == 0) * 1e-3,
         "upper_bound_uN": n_tips * law.P_max_nN * 1e-3,
+        # how the load is shared at P_max: the tips' own forces (nN; negative = pushed into the substrate)
+        "tip_P_at_P_max_nN": {"min": float(tip_P.min()), "median": float(np.median(tip_P)),
+                              "max": float(tip_P.max()), "sum": float(tip_P.sum())},
+        "n_tips_pushed_at_P_max": int((tip_P < 0).sum()),
         "spatula_P_max_nN": law.P_max_nN,
         "L_se_um": rep["L_se_um"],
         "L_se_3d_um": rep["L_se_3d_um"],

@@ -45,13 +45,14 @@ class TipLawEffect(Effect):
         which = np.zeros(nodes.size, dtype=np.int32) if law_of_tip is None else np.asarray(law_of_tip, np.int32)
         if which.shape != nodes.shape or which.min() < 0 or which.max() >= len(laws):
             raise ValueError(f"law_of_tip must give a law index 0..{len(laws) - 1} for each of the {nodes.size} tips")
-        self.nodes, self.laws = nodes, laws
+        self.nodes, self.laws, self.law_of_tip = nodes, laws, which
+        self.z_ref = np.broadcast_to(np.asarray(z_ref, float), nodes.shape).copy()
         self.K = tip_law(model.dtype)
         t, dev = model.types, model.device
         parts = [_coefficients(law) for law in laws]
         p = self.K.TipParams()
         p.law = wp.array(which, dtype=wp.int32, device=dev)
-        p.z_ref = wp.array(np.broadcast_to(np.asarray(z_ref, float), nodes.shape).astype(t.np), dtype=model.dtype, device=dev)
+        p.z_ref = wp.array(self.z_ref.astype(t.np), dtype=model.dtype, device=dev)
         p.state = wp.zeros(nodes.size, dtype=wp.int32, device=dev)
         for name, k in (("cP", 0), ("cW", 1), ("lo", 2), ("hi", 3)):
             setattr(p, name, wp.array(np.array([q[k] for q in parts]).astype(t.np), dtype=model.dtype, device=dev))
@@ -78,3 +79,15 @@ class TipLawEffect(Effect):
     def attached(self, state) -> np.ndarray:
         """Boolean per tip: on the attached branch."""
         return state.aux[AUX_KEY].numpy() == 0
+
+    def tip_forces(self, state) -> np.ndarray:
+        """P of every tip (nN, positive pulling the tip towards the substrate) on its current branch:
+        their sum is the load the clamp carries."""
+        u = state.x.numpy()[self.nodes, 2] - self.z_ref
+        released = state.aux[AUX_KEY].numpy() != 0
+        P = np.empty(u.size)
+        for k, law in enumerate(self.laws):
+            on = self.law_of_tip == k
+            P[on & ~released] = law.attached(u[on & ~released])[0]
+            P[on & released] = law.released(u[on & released])[0]
+        return P
