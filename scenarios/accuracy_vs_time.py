@@ -71,8 +71,9 @@ def run_one(setting, device, du, progress):
         sp = build_spatula(SpatulaParams(n_pad=n_pad, n_shaft=n_shaft), dtype=setting["dtype"], device=device)
         relax = Relaxation(sp.scene, method=setting["method"], tol=setting["tol"])
         if setting["solver"] == "newton":  # Newton (exact tangent) polishing a loose relaxation
-            relax = RelaxThenNewton.on(sp.scene, method=setting["method"], tol=setting["tol"], tangent="exact",
-                                       max_newton_iter=30)
+            relax = RelaxThenNewton.on(sp.scene, method=setting["method"], tol=setting["tol"],
+                                       tangent=setting.get("tangent", "exact"), max_newton_iter=30,
+                                       newton_first=setting.get("newton_first", 0))
         res = Pulloff(sp, relax, config=PulloffConfig(du=du, push_back=False), progress=progress).run()
         s = summary(res, sp)
         row.update(ok=True, P_max_nN=s["P_max_nN"], u_jump_off_nm=s["u_jump_off_nm"], u_at_P_max_nm=s["u_at_P_max_nm"],

@@ -33,8 +33,12 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--device", type=device, default="auto", help="cpu, cuda, cuda:N or auto")
     ap.add_argument("--solver", choices=["relax", "newton"], default="newton",
                     help="newton (default): each step relaxed to 1e-4 (through the jump-offs), then Newton; "
-                         "relax: dynamic relaxation alone (viscous). Stiff seta on a 2-core CPU: 258 s against "
-                         "2062 s, the same P_max to 3e-7 (docs/benchmarks.md)")
+                         "relax: dynamic relaxation alone (viscous): 2062 s for the stiff seta on a 2-core CPU "
+                         "against 258-294 s, the same P_max to 3e-7 (docs/benchmarks.md)")
+    ap.add_argument("--newton-first", type=positive(int, "--newton-first", zero_ok=True), default=0,
+                    help="--solver newton: Newton iterations tried from the step's predictor before the "
+                         "relaxation (default 0: none). 25 gave the same stiff-seta curve 2.4x faster, but on the "
+                         "soft seta other release cascades than relaxation finds (docs/benchmarks.md)")
     ap.add_argument("--spatula", metavar="DIR", help="reuse the spatula result in DIR (spatula_pulloff.json)")
     ap.add_argument("--spatula-n-pad", type=positive(int, "--spatula-n-pad"), default=300,
                     help="pad elements of the spatula run when --spatula is not given")
@@ -105,11 +109,12 @@ def main(argv=None) -> int:
         ss = build_seta_scene(params, law, device=device)
         solver = Relaxation(ss.scene, method="viscous", tol=args.tol)
         if args.solver == "newton":  # every step relaxed loosely, then solved by Newton
-            solver = RelaxThenNewton.on(ss.scene, tol=args.tol)
+            solver = RelaxThenNewton.on(ss.scene, tol=args.tol, newton_first=args.newton_first)
         result = SetaPulloff(ss, solver, SetaConfig(du=du, u_max=u_max), progress=not args.quiet).run()
         wall = time.perf_counter() - t0
         out = summary(result, ss, law)
         out.update({"soft": args.soft, "solver": args.solver, "device": device, "wall_s": wall, "du_nm": du,
+                    "newton_first": args.newton_first if args.solver == "newton" else None,
                     "relaxation_tol": args.tol, "spatula": str(spatula_dir),
                     "spatula_H_sp_nm": spatula["H_sp_nm"], "params": asdict(params),
                     # the paper gives the geometry of the stiff seta only

@@ -26,12 +26,15 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", required=True, help="output folder")
     ap.add_argument("--device", type=device, default="auto", help="cpu, cuda, cuda:N or auto (cuda when available)")
     ap.add_argument("--solver", choices=["relax", "newton"],
-                    help="relax: dynamic relaxation; newton: each step relaxed to 1e-4, then Newton "
-                         "(the paper's tangent for --adhesion paper); relaxation where Newton fails (jumps). "
-                         "Default: the preset's")
-    ap.add_argument("--tangent", choices=["effects", "exact"], default="effects",
+                    help="relax: dynamic relaxation; newton: Newton from the step's predictor, else the step "
+                         "relaxed to 1e-4, then Newton; relaxation where Newton fails (jumps). Default: the preset's")
+    ap.add_argument("--tangent", choices=["effects", "exact"],
                     help="Newton's tangent: each effect's own (paper adhesion: the paper's approximate tangent, "
-                         "eqs. 25-29) or the exact Jacobian of the same residual (quadratic convergence)")
+                         "eqs. 25-29, linear convergence) or the exact Jacobian of the same residual (quadratic "
+                         "convergence). Default: the preset's")
+    ap.add_argument("--newton-first", type=positive(int, "--newton-first", zero_ok=True),
+                    help="--solver newton: Newton iterations tried before the relaxation of each step "
+                         "(0: none). Default: the preset's")
     ap.add_argument("--method", choices=["viscous", "kinetic", "fire"], help="relaxation damping (default: the preset's)")
     ap.add_argument("--adhesion", choices=["paper", "consistent"], default="paper")
     ap.add_argument("--quadrature", choices=["exact", "gauss"], default="exact")
@@ -100,21 +103,27 @@ def main(argv=None) -> int:
         sp = build_spatula(params, device=device)
         solver = Relaxation(sp.scene, method=args.method, tol=args.tol)
         if args.solver == "newton":  # every step relaxed loosely, then solved by Newton
-            solver = RelaxThenNewton.on(sp.scene, method=args.method, tol=args.tol, tangent=args.tangent)
+            solver = RelaxThenNewton.on(sp.scene, method=args.method, tol=args.tol, tangent=args.tangent,
+                                        newton_first=args.newton_first)
         result = Pulloff(sp, solver, config=PulloffConfig(du=args.du), progress=not args.quiet).run()
         wall = time.perf_counter() - t0
         out = summary(result, sp)
         law = TipLaw.from_pulloff(result)
         out.update({"solver": args.solver, "relaxation_method": args.method, "relaxation_tol": args.tol,
-                    "device": device, "wall_s": wall, "newton_tangent": args.tangent, "du_nm": args.du,
+                    "device": device, "wall_s": wall, "newton_tangent": args.tangent,
+                    "newton_first": args.newton_first if args.solver == "newton" else None, "du_nm": args.du,
                     "accuracy": args.accuracy, "paper": {
                         "P_max_nN": 7.9, "u_release_nm": 180.0, "H_sp_nm": 670.0, "pad_area_um2": 0.055,
                         "rigid_pulloff_uN": 6.8},
                     "tip_law": law.to_dict(), "params": params.as_dict(), "environment": environment(device)})
         if args.newton_check:
             chk = newton_check(result, Newton(sp.scene, max_iter=100), sp.adhesion)
+            rates = chk[np.isfinite(chk[:, 3]), 3]
             out["newton_check"] = {"rows": len(chk), "max_abs_dP_nN": float(np.abs(chk[:, 1] - chk[:, 2]).max()),
-                                   "max_rel_dP": float(np.abs(chk[:, 1] - chk[:, 2]).max() / out["P_max_nN"])}
+                                   "max_rel_dP": float(np.abs(chk[:, 1] - chk[:, 2]).max() / out["P_max_nN"]),
+                                   "tangent": "effects (the paper's for --adhesion paper)",
+                                   "order_of_convergence_median": float(np.median(rates)) if rates.size else None,
+                                   "solves_showing_an_order": int(rates.size)}
         write_json(tmp / "spatula_pulloff.json", out)
         write_csv(tmp / "spatula_pulloff.csv", csv_rows(result))
         spatula_figure(result, sp, tmp / "spatula_pulloff.png",

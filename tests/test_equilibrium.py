@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from helpers import branched_scene
-from warpgecko import Material, Newton, Relaxation, Section
+from warpgecko import Material, Newton, Relaxation, RelaxThenNewton, Section
 from warpgecko.cantilever import cantilever
 from warpgecko.protocol import follow
 
@@ -40,6 +40,28 @@ def test_branched_tree_relaxation_matches_newton():
     r = Relaxation(scene, tol=1e-10).solve(m.state(), m.control())
     assert r.converged
     assert np.abs(r.state.positions() - ref.state.positions()).max() <= 1e-6 * 3 * 400.0
+
+
+def test_newton_route_newton_first_and_fallback_reach_the_same_equilibrium():
+    """The Newton route with Newton tried first: a small load step is Newton's alone; the full
+    load from the straight rod is beyond a 3-iteration budget, so the relaxation takes it to the
+    equilibrium of Newton's load path."""
+    L = 1000.0
+    c = cantilever(30, length=L, tip_force=(0.0, 0.0, -5.0 * EI / L**2))
+    ref = newton_path(c.scene, 5)
+    m = c.model
+    with pytest.raises(ValueError, match="newton_first"):
+        RelaxThenNewton.on(c.scene, tol=1e-9, newton_first=-1)
+    route = RelaxThenNewton.on(c.scene, tol=1e-9, newton_first=3)
+    cold = route.solve(m.state(), m.control())
+    assert cold.converged and cold.method.startswith("relax")  # 3 Newton iterations were not enough
+    assert np.abs(cold.state.positions() - ref.state.positions()).max() <= 1e-6 * L
+    ctl = m.control()
+    ctl.set_load_factor(1.02)  # a small step from the equilibrium: Newton's alone
+    warm = RelaxThenNewton.on(c.scene, tol=1e-9, newton_first=10).solve(cold.state, ctl)
+    assert warm.converged and warm.method == "newton" and warm.iterations <= 10
+    assert np.abs(warm.state.positions() - Newton(c.scene).solve(cold.state, ctl).require().state.positions()).max() \
+        <= 1e-6 * L
 
 
 def circle_fit(P):

@@ -7,15 +7,17 @@ import argparse
 import numpy as np
 
 
-def positive(kind, name: str):
-    """An argparse type: a finite ``kind`` (int or float) > 0."""
+def positive(kind, name: str, zero_ok: bool = False):
+    """An argparse type: a finite ``kind`` (int or float) > 0 (>= 0 if ``zero_ok``)."""
+    bound = ">= 0" if zero_ok else "> 0"
+
     def parse(text):
         try:
             v = kind(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a {kind.__name__} > 0; got {text!r}") from None
-        if not (np.isfinite(v) and v > 0):
-            raise argparse.ArgumentTypeError(f"{name} must be a {kind.__name__} > 0; got {text!r}")
+            raise argparse.ArgumentTypeError(f"{name} must be a {kind.__name__} {bound}; got {text!r}") from None
+        if not (np.isfinite(v) and (v >= 0 if zero_ok else v > 0)):
+            raise argparse.ArgumentTypeError(f"{name} must be a {kind.__name__} {bound}; got {text!r}")
         return v
     return parse
 

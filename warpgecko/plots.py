@@ -5,6 +5,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 import numpy as np  # noqa: E402
 
 BRANCH_STYLE = {
@@ -114,6 +115,7 @@ def seta_figure(result, ss, picks: dict, path, title: str = "") -> None:
         b3.set_title(f"{k}: u = {r.u * 1e-3:.2f} um, {r.n_attached} tips attached")
         b3.view_init(elev=12, azim=-70)
         b3.set_box_aspect(tuple(np.ptp(x, axis=0) + 1e-9))
+        b3.yaxis.set_major_locator(MaxNLocator(3))  # the seta is thin in y: few ticks, legible
     if title:
         fig.suptitle(title)
     fig.tight_layout()

@@ -13,9 +13,12 @@ from __future__ import annotations
 from .validation import choice
 
 SPATULA = {
-    "fast": {"n_pad": 150, "n_shaft": 35, "tol": 1e-6, "du": 2.0, "method": "viscous", "solver": "newton"},
-    "default": {"n_pad": 300, "n_shaft": 35, "tol": 1e-6, "du": 2.0, "method": "viscous", "solver": "newton"},
-    "reference": {"n_pad": 600, "n_shaft": 70, "tol": 1e-6, "du": 2.0, "method": "viscous", "solver": "newton"},
+    "fast": {"n_pad": 150, "n_shaft": 35, "tol": 1e-6, "du": 2.0, "method": "viscous", "solver": "newton",
+             "tangent": "exact", "newton_first": 25},
+    "default": {"n_pad": 300, "n_shaft": 35, "tol": 1e-6, "du": 2.0, "method": "viscous", "solver": "newton",
+             "tangent": "exact", "newton_first": 25},
+    "reference": {"n_pad": 600, "n_shaft": 70, "tol": 1e-6, "du": 2.0, "method": "viscous", "solver": "newton",
+             "tangent": "exact", "newton_first": 25},
 }
 
 

@@ -350,7 +350,8 @@ def csv_rows(result: PulloffResult) -> list[dict]:
 def newton_check(result: PulloffResult, newton, adhesion) -> np.ndarray:
     """Recompute every recorded equilibrium of the stable branches with ``newton`` (warm-started
     from the relaxation's state at the same clamp displacement and with the same attraction
-    factor); returns rows of (u_nm, P_relax_nN, P_newton_nN). Raises NotConverged where Newton fails."""
+    factor); returns rows of (u_nm, P_relax_nN, P_newton_nN, median measured order of convergence
+    of that solve, NaN where too few iterations show it). Raises NotConverged where Newton fails."""
     ctl = newton.scene.model.control()
     out = []
     try:
@@ -363,7 +364,7 @@ def newton_check(result: PulloffResult, newton, adhesion) -> np.ndarray:
             if not res.converged:
                 raise NotConverged(f"Newton failed at u = {result.u(r):.3f} nm ({r.branch}): {res.message}")
             (R, _), = newton.scene.reactions(res.state, ctl)
-            out.append((result.u(r), r.P, float(R[0, 2])))
+            out.append((result.u(r), r.P, float(R[0, 2]), float(np.median(res.rates)) if res.rates else np.nan))
     finally:
         adhesion.set_attraction(1.0)
     return np.array(out)

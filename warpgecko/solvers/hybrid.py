@@ -4,6 +4,11 @@ Relaxation (to a loose tolerance) brings the state next to the equilibrium of th
 first touches and jumps if need be; Newton then converges on exactly the same residual to its own
 tolerance. If Newton fails from there, the relaxation continues to the strict tolerance instead,
 and the result says which solver finished (``method``).
+
+Optionally (``newton_first`` iterations > 0) Newton is tried first, from the given state with its
+linear predictor: on a smooth branch a small step converges in a few iterations and no relaxation
+is run; where it does not converge within that budget (a jump, a first touch), the route above
+starts from the given state as if Newton had not been tried.
 """
 from __future__ import annotations
 
@@ -15,21 +20,28 @@ from .result import SolveResult
 
 
 class RelaxThenNewton:
-    def __init__(self, loose_relaxation, newton, strict_relaxation=None):
+    def __init__(self, loose_relaxation, newton, strict_relaxation=None, newton_first: int = 0):
         self.loose, self.newton, self.strict = loose_relaxation, newton, strict_relaxation
         self.scene = newton.scene
+        if not (isinstance(newton_first, int) and newton_first >= 0):
+            raise ValueError(f"newton_first must be an integer >= 0 (Newton iterations tried first); got {newton_first!r}")
+        self.newton_first = newton_first
 
     @classmethod
     def on(cls, scene, method: str = "viscous", tol: float = 1e-6, loose_tol: float = 1e-4,
-           tangent: str = "effects", max_newton_iter: int = 100) -> "RelaxThenNewton":
+           tangent: str = "effects", max_newton_iter: int = 100, newton_first: int = 0) -> "RelaxThenNewton":
         """Relaxation (``method``) to ``max(tol, loose_tol)``, then Newton (``tangent``); if Newton
-        fails, relaxation to ``tol``."""
+        fails, relaxation to ``tol``. ``newton_first``: Newton iterations tried before all that."""
         strict = Relaxation(scene, method=method, tol=tol)
         loose = Relaxation(scene, method=method, tol=max(tol, loose_tol))
-        return cls(loose, Newton(scene, max_iter=max_newton_iter, tangent=tangent), strict)
+        return cls(loose, Newton(scene, max_iter=max_newton_iter, tangent=tangent), strict, newton_first)
 
     def solve(self, state, control, max_iter: int | None = None) -> SolveResult:
         t0 = time.perf_counter()
+        if self.newton_first:
+            first = self.newton.solve(state, control, max_iter=self.newton_first)
+            if first.converged:
+                return first
         pre = self.loose.solve(state, control, max_iter=max_iter)
         start = pre.state if pre.converged else state
         res = self.newton.solve(start, control)
