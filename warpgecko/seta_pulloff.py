@@ -24,7 +24,7 @@ from .scene import Scene
 from .seta import Seta, SetaParams, build_seta
 from .solvers.result import NotConverged
 from .tip_law import TipLaw
-from .validation import positive
+from .validation import positive, positive_int
 
 
 @dataclass
@@ -75,8 +75,7 @@ class SetaConfig:
     def __post_init__(self):
         positive("du (nm)", self.du)
         positive("u_max (nm)", self.u_max)
-        if not (isinstance(self.steps_after_release, int) and self.steps_after_release >= 0):
-            raise ValueError(f"steps_after_release must be an integer >= 0; got {self.steps_after_release!r}")
+        self.steps_after_release = positive_int("steps_after_release", self.steps_after_release, minimum=0)
 
 
 @dataclass

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import time
 
+from ..validation import positive_int
 from .newton import Newton
 from .relaxation import Relaxation
 from .result import SolveResult
@@ -23,9 +24,7 @@ class RelaxThenNewton:
     def __init__(self, loose_relaxation, newton, strict_relaxation=None, newton_first: int = 0):
         self.loose, self.newton, self.strict = loose_relaxation, newton, strict_relaxation
         self.scene = newton.scene
-        if not (isinstance(newton_first, int) and newton_first >= 0):
-            raise ValueError(f"newton_first must be an integer >= 0 (Newton iterations tried first); got {newton_first!r}")
-        self.newton_first = newton_first
+        self.newton_first = positive_int("newton_first (Newton iterations tried first)", newton_first, minimum=0)
 
     @classmethod
     def on(cls, scene, method: str = "viscous", tol: float = 1e-6, loose_tol: float = 1e-4,
