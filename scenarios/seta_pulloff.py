@@ -33,8 +33,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--device", type=device, default="auto", help="cpu, cuda, cuda:N or auto")
     ap.add_argument("--solver", choices=["relax", "newton"], default="newton",
                     help="newton (default): each step relaxed to 1e-4 (through the jump-offs), then Newton; "
-                         "relax: dynamic relaxation alone (viscous): 2062 s for the stiff seta on a 2-core CPU "
-                         "against 258-294 s, the same P_max to 3e-7 (docs/benchmarks.md)")
+                         "relax: dynamic relaxation alone (viscous), the same P_max to 3e-7 but about 7x slower on "
+                         "the stiff seta (docs/benchmarks.md)")
     ap.add_argument("--newton-first", type=positive(int, "--newton-first", zero_ok=True), default=0,
                     help="--solver newton: Newton iterations tried from the step's predictor before the "
                          "relaxation (default 0: none). 25 gave the same stiff-seta curve 2.4x faster, but on the "
