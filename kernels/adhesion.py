@@ -9,7 +9,7 @@ with a = A_H / (2 pi r0^3) (GPa) and rho = r0/d:
                          V(d) = a r0^2 [rho^7/2520 - rho/6]      V' = U (nN)
 
 A per-element factor scales the attractive part (rho^3 terms) of the law: 1 is the paper's law, 0
-leaves only the repulsive wall (a pad that has jumped off is released, see warpgecko.pulloff).
+leaves only the repulsive wall (a pad that has jumped off is released, see warpgecko.gecko.spatula_pulloff).
 Below d_c the law is continued by the Taylor polynomial of T (degree 2) at d_c and its integrals,
 so that a state pushed into the substrate has finite forces and no NaN; d_c = d_eq/2 by default,
 deep inside the repulsive wall (T(d_c) ~ 500 x the attraction maximum).

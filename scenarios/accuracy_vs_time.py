@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from warpgecko.cli import device, positive, positive_list, subset
+from warpgecko.io.cli import device, positive, positive_list, subset
 
 
 FAMILIES = ("mesh", "newton", "tolerance", "variant", "float32", "preset")
@@ -42,7 +42,7 @@ def parser():
     ap.add_argument("--float32", action=argparse.BooleanOptionalAction, default=True)
     ap.add_argument("--presets", type=subset("--presets", ("fast", "default", "reference"), empty_ok=True),
                     default=["fast", "default", "reference"],
-                    help="named presets (warpgecko.presets) to run as they are, comma-separated; '' for none")
+                    help="named presets (warpgecko.gecko.presets) to run as they are, comma-separated; '' for none")
     ap.add_argument("--families", type=subset("--families", FAMILIES, empty_ok=True), default=list(FAMILIES),
                     help="which sweeps to run, comma-separated ('' for none)")
     ap.add_argument("--reference-from", metavar="JSON",
@@ -59,8 +59,8 @@ def run_one(setting, device, du, progress):
     import warp as wp  # noqa: F401
 
     from warpgecko import Relaxation, RelaxThenNewton
-    from warpgecko.pulloff import Pulloff, PulloffConfig, summary
-    from warpgecko.spatula import SpatulaParams, build_spatula
+    from warpgecko.gecko.spatula_pulloff import Pulloff, PulloffConfig, summary
+    from warpgecko.gecko.spatula import SpatulaParams, build_spatula
 
     n_pad = setting["n_pad"]
     n_shaft = setting.get("n_shaft") or max(35, int(round(35 * n_pad / 300)))
@@ -91,9 +91,9 @@ def main(argv=None) -> int:
 
     wp.config.quiet = True
     from warpgecko.device import resolve_device
-    from warpgecko.outputs import environment, staged_output, write_csv, write_json
+    from warpgecko.io.outputs import environment, staged_output, write_csv, write_json
 
-    from warpgecko.presets import spatula_preset
+    from warpgecko.gecko.presets import spatula_preset
 
     device = resolve_device(args.device)
     ref_mesh = args.reference_mesh or max(args.meshes)
@@ -152,8 +152,8 @@ def main(argv=None) -> int:
 
 
 def matches_preset(row) -> str:
-    """The name of the preset (warpgecko.presets) whose settings ``row`` ran, or ''."""
-    from warpgecko.presets import SPATULA
+    """The name of the preset (warpgecko.gecko.presets) whose settings ``row`` ran, or ''."""
+    from warpgecko.gecko.presets import SPATULA
 
     for name, p in SPATULA.items():
         if all(row.get(k) == v for k, v in p.items() if k not in ("n_shaft", "du")) and \

@@ -14,7 +14,7 @@ import sys
 
 import numpy as np
 
-from warpgecko import cli
+from warpgecko.io import cli
 
 
 def main(argv=None) -> int:
@@ -35,7 +35,7 @@ def main(argv=None) -> int:
     from warpgecko import Newton, Relaxation
     from warpgecko.cantilever import cantilever
     from warpgecko.device import resolve_device
-    from warpgecko.outputs import environment, staged_output, write_json
+    from warpgecko.io.outputs import environment, staged_output, write_json
     from warpgecko.protocol import follow
 
     device = resolve_device(args.device)

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from warpgecko.cli import device, positive
+from warpgecko.io.cli import device, positive
 
 from spatula_pulloff import main as spatula_main
 
@@ -53,8 +53,8 @@ def parser() -> argparse.ArgumentParser:
 
 
 def record(path, result, ss):
-    from warpgecko.plots import branch_polylines, released_branches
-    from warpgecko.recording import Recorder, log_seta_step
+    from warpgecko.io.plots import branch_polylines, released_branches
+    from warpgecko.io.recording import Recorder, log_seta_step
 
     tips0 = ss.seta.tip_nodes[0]
     with Recorder(path, application_id="warpgecko-seta") as rec:
@@ -74,11 +74,12 @@ def main(argv=None) -> int:
     wp.config.quiet = True
     from warpgecko import Relaxation, RelaxThenNewton
     from warpgecko.device import resolve_device
-    from warpgecko.outputs import environment, staged_output, write_csv, write_json
-    from warpgecko.plots import seta_figure
-    from warpgecko.seta import SetaParams
-    from warpgecko.seta_pulloff import SetaConfig, SetaPulloff, build_seta_scene, csv_rows, summary
-    from warpgecko.tip_law import TipLaw
+    from warpgecko.io.outputs import environment, staged_output, write_csv, write_json
+    from warpgecko.io.plots import seta_figure
+    from warpgecko.gecko import paper
+    from warpgecko.gecko.seta import SetaParams
+    from warpgecko.gecko.seta_pulloff import SetaConfig, SetaPulloff, build_seta_scene, csv_rows, summary
+    from warpgecko.gecko.tip_law import TipLaw
 
     try:
         device = resolve_device(args.device)
@@ -117,10 +118,7 @@ def main(argv=None) -> int:
                     "newton_first": args.newton_first if args.solver == "newton" else None,
                     "relaxation_tol": args.tol, "spatula": str(spatula_dir),
                     "spatula_H_sp_nm": spatula["H_sp_nm"], "params": asdict(params),
-                    # the paper gives the geometry of the stiff seta only
-                    "paper": {"P_max_uN": 0.42, "u_at_P_max_um": 25.0, "upper_bound_uN": 2.02} if args.soft else
-                             {"P_max_uN": 0.44, "u_at_P_max_um": 3.0, "upper_bound_uN": 2.02, "L_se_um": 93.26,
-                              "L_sh_um": 64.84},
+                    "paper": paper.seta(args.soft),
                     "environment": environment(device)})
         pull = result.pull_rows()
         i_max = int(np.argmax([r.P for r in pull]))

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from warpgecko.cli import device, positive
+from warpgecko.io.cli import device, positive
 
 
 def parser() -> argparse.ArgumentParser:
@@ -39,7 +39,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--adhesion", choices=["paper", "consistent"], default="paper")
     ap.add_argument("--quadrature", choices=["exact", "gauss"], default="exact")
     ap.add_argument("--accuracy", choices=["fast", "default", "reference"], default="default",
-                    help="preset of mesh, tolerance and step (warpgecko.presets; measured in docs/accuracy.md)")
+                    help="preset of mesh, tolerance and step (warpgecko.gecko.presets; measured in docs/accuracy.md)")
     ap.add_argument("--n-pad", type=positive(int, "--n-pad"), help="pad elements (paper: 300)")
     ap.add_argument("--n-shaft", type=positive(int, "--n-shaft"), help="shaft elements (paper: 35)")
     ap.add_argument("--du", type=positive(float, "--du"), help="displacement step, nm")
@@ -53,7 +53,7 @@ def parser() -> argparse.ArgumentParser:
 
 def record(path, result, sp):
     """One load step per recorded equilibrium: centreline coloured by traction, P and u."""
-    from warpgecko.recording import Recorder, log_spatula_step
+    from warpgecko.io.recording import Recorder, log_spatula_step
 
     n = len(sp.S)
     with Recorder(path, application_id="warpgecko-spatula") as rec:
@@ -73,7 +73,8 @@ def record(path, result, sp):
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
-    from warpgecko.presets import spatula_preset
+    from warpgecko.gecko import paper
+    from warpgecko.gecko.presets import spatula_preset
 
     for key, value in spatula_preset(args.accuracy).items():
         if getattr(args, key) is None:
@@ -83,11 +84,11 @@ def main(argv=None) -> int:
     wp.config.quiet = True
     from warpgecko import Newton, Relaxation, RelaxThenNewton
     from warpgecko.device import resolve_device
-    from warpgecko.outputs import environment, staged_output, write_csv, write_json
-    from warpgecko.plots import spatula_figure
-    from warpgecko.pulloff import Pulloff, PulloffConfig, csv_rows, newton_check, summary
-    from warpgecko.spatula import SpatulaParams, build_spatula
-    from warpgecko.tip_law import TipLaw
+    from warpgecko.io.outputs import environment, staged_output, write_csv, write_json
+    from warpgecko.io.plots import spatula_figure
+    from warpgecko.gecko.spatula_pulloff import Pulloff, PulloffConfig, csv_rows, newton_check, summary
+    from warpgecko.gecko.spatula import SpatulaParams, build_spatula
+    from warpgecko.gecko.tip_law import TipLaw
 
     try:
         device = resolve_device(args.device)
@@ -112,9 +113,7 @@ def main(argv=None) -> int:
         out.update({"solver": args.solver, "relaxation_method": args.method, "relaxation_tol": args.tol,
                     "device": device, "wall_s": wall, "newton_tangent": args.tangent,
                     "newton_first": args.newton_first if args.solver == "newton" else None, "du_nm": args.du,
-                    "accuracy": args.accuracy, "paper": {
-                        "P_max_nN": 7.9, "u_release_nm": 180.0, "H_sp_nm": 670.0, "pad_area_um2": 0.055,
-                        "rigid_pulloff_uN": 6.8},
+                    "accuracy": args.accuracy, "paper": dict(paper.SPATULA),
                     "tip_law": law.to_dict(), "params": params.as_dict(), "environment": environment(device)})
         if args.newton_check:
             chk = newton_check(result, Newton(sp.scene, max_iter=100), sp.adhesion)
@@ -136,8 +135,9 @@ def main(argv=None) -> int:
         Path(args.record).parent.mkdir(parents=True, exist_ok=True)
         (Path(args.out) / Path(args.record).name).replace(args.record)
     print(f"spatula pull-off ({device}, {args.solver}, {args.adhesion}, {params.n_pad}+{params.n_shaft} elements):")
-    for k, ref in (("P_max_nN", 7.9), ("u_at_P_max_nm", None), ("u_jump_off_nm", 180.0), ("u_release_nm", 180.0),
-                   ("H_sp_nm", 670.0), ("pad_area_um2", 0.055), ("rigid_pulloff_uN", 6.8)):
+    for k in ("P_max_nN", "u_at_P_max_nm", "u_jump_off_nm", "u_release_nm", "H_sp_nm", "pad_area_um2",
+              "rigid_pulloff_uN"):
+        ref = paper.SPATULA.get(k)
         print(f"  {k:18s} {out[k]:10.4g}" + (f"   (paper {ref})" if ref else ""))
     print(f"  wall time          {wall:10.1f} s   -> {args.out}")
     return 0

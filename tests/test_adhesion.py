@@ -4,7 +4,7 @@ import pytest
 
 from warpgecko import Clamp, Elasticity, Material, Model, RodNetwork, Scene, Section, so3
 from warpgecko.effects.adhesion import PadAdhesion
-from warpgecko.lennard_jones import body_force, equilibrium_gap, max_attraction, traction, traction_integral
+from warpgecko.gecko.lennard_jones import body_force, equilibrium_gap, max_attraction, traction, traction_integral
 
 H, W, L0 = 10.0, 200.0, 2.0
 

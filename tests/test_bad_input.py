@@ -5,11 +5,11 @@ import pytest
 
 from warpgecko import Newton, Relaxation
 from warpgecko.cantilever import cantilever
-from warpgecko.presets import spatula_preset
-from warpgecko.pulloff import PulloffConfig
-from warpgecko.seta import SetaParams
-from warpgecko.seta_pulloff import SetaConfig
-from warpgecko.spatula import SpatulaParams, build_spatula
+from warpgecko.gecko.presets import spatula_preset
+from warpgecko.gecko.spatula_pulloff import PulloffConfig
+from warpgecko.gecko.seta import SetaParams
+from warpgecko.gecko.seta_pulloff import SetaConfig
+from warpgecko.gecko.spatula import SpatulaParams, build_spatula
 
 
 @pytest.fixture(scope="module")

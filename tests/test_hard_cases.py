@@ -13,8 +13,8 @@ import pytest
 from warpgecko import NotConverged, Newton, Relaxation
 from warpgecko.cantilever import cantilever
 from warpgecko.protocol import follow
-from warpgecko.pulloff import Pulloff
-from warpgecko.spatula import SpatulaParams, build_spatula
+from warpgecko.gecko.spatula_pulloff import Pulloff
+from warpgecko.gecko.spatula import SpatulaParams, build_spatula
 
 COARSE = SpatulaParams(n_pad=40, n_shaft=8)
 TOL = 1e-6

@@ -1,4 +1,4 @@
-"""Recordings to Rerun .rrd files (warpgecko.recording); skipped pieces need rerun-sdk."""
+"""Recordings to Rerun .rrd files (warpgecko.io.recording); skipped pieces need rerun-sdk."""
 import subprocess
 import sys
 import textwrap
@@ -6,7 +6,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from warpgecko import recording
+from warpgecko.io import recording
 
 
 def _spatula(n=10):
@@ -117,8 +117,8 @@ def test_module_import_does_not_import_rerun(tmp_path):
     code = textwrap.dedent(f"""
         import sys
         sys.path.insert(0, {str(fake)!r})
-        import warpgecko.recording as r
-        assert 'rerun' not in sys.modules, 'warpgecko.recording imported rerun eagerly'
+        import warpgecko.io.recording as r
+        assert 'rerun' not in sys.modules, 'warpgecko.io.recording imported rerun eagerly'
         try:
             r.Recorder({str(tmp_path / 'y.rrd')!r})
         except RuntimeError as e:

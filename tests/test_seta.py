@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from warpgecko import Newton, Relaxation
-from warpgecko.seta import SetaParams
-from warpgecko.seta_pulloff import SetaConfig, SetaPulloff, build_seta_scene
-from warpgecko.tip_law import TipLaw
+from warpgecko.gecko.seta import SetaParams
+from warpgecko.gecko.seta_pulloff import SetaConfig, SetaPulloff, build_seta_scene
+from warpgecko.gecko.tip_law import TipLaw
 from test_tip_law import DATA
 
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from warpgecko import Clamp, Elasticity, Scene
-from warpgecko.seta import SetaParams, branches, branching_points, build_seta, front_halfwidth, geometry_report, \
+from warpgecko.gecko.seta import SetaParams, branches, branching_points, build_seta, front_halfwidth, geometry_report, \
     side_interval
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from warpgecko.spatula import SpatulaParams, build_spatula
+from warpgecko.gecko.spatula import SpatulaParams, build_spatula
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenarios" / "spatula_pulloff.py"
@@ -92,7 +92,7 @@ def test_outputs_csv_png_and_tip_law(coarse_run):
 
 def test_recording_has_the_load_step_timeline(coarse_run):
     pytest.importorskip("rerun")
-    from warpgecko.recording import read_recording
+    from warpgecko.io.recording import read_recording
 
     out, rrd, s = coarse_run
     info = read_recording(rrd)

@@ -9,7 +9,7 @@ import warp as wp
 
 from warpgecko import Material, Model, RodNetwork, Section
 from warpgecko.effects.tip_law import TipLawEffect
-from warpgecko.tip_law import TipLaw
+from warpgecko.gecko.tip_law import TipLaw
 
 DATA = Path(__file__).parent / "data" / "spatula_pulloff_paper.json"
 

@@ -74,7 +74,7 @@ class PadAdhesion(Effect):
         """The closed-form element integrals divide differences by (dz/d)^2 near the Taylor switch
         (TAYLOR = 1e-3), which amplifies round-off; measured on adhered pads: ~60 eps of the
         element's capacity max|T| x area; estimated as 1e4 eps of it."""
-        from ..lennard_jones import max_attraction
+        from ..gecko.lennard_jones import max_attraction
 
         area = float(np.sum(self.params.omega.numpy(), axis=1).max())
         return 1e4 * float(np.finfo(self.model.types.np).eps) * max_attraction(self.A_H, self.r0)[0] * area

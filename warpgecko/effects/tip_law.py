@@ -7,7 +7,7 @@ import warp as wp
 from numpy.polynomial import Polynomial
 
 from ..kernels.tip_law import N_COEF, tip_law
-from ..tip_law import TipLaw
+from ..gecko.tip_law import TipLaw
 from .base import Effect, Stencil
 
 PIECES = ("AB", "BC", "DE")

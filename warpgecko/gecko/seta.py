@@ -31,10 +31,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .model import Model
-from .network import RodNetwork
-from .sections import Material, Section
-from .validation import in_range, positive, positive_int
+from ..model import Model
+from ..network import RodNetwork
+from ..sections import Material, Section
+from ..validation import in_range, positive, positive_int
 
 N_LEVELS = 5  #: branch levels 0..4
 N_TIPS = 256  #: 16 x 16

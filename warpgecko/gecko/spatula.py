@@ -17,15 +17,15 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from .effects.adhesion import QUADRATURES, VARIANTS, PadAdhesion
-from .effects.clamp import Clamp
-from .effects.elasticity import Elasticity
+from ..effects.adhesion import QUADRATURES, VARIANTS, PadAdhesion
+from ..effects.clamp import Clamp
+from ..effects.elasticity import Elasticity
 from .lennard_jones import max_attraction
-from .model import Model
-from .network import RodNetwork
-from .scene import Scene
-from .sections import Material, Section
-from .validation import choice, in_range, positive, positive_int
+from ..model import Model
+from ..network import RodNetwork
+from ..scene import Scene
+from ..sections import Material, Section
+from ..validation import choice, in_range, positive, positive_int
 
 
 @dataclass(frozen=True)

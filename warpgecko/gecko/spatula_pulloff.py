@@ -30,9 +30,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm.auto import tqdm
 
-from . import so3
-from .solvers.result import NotConverged
-from .validation import positive
+from .. import so3
+from ..solvers.result import NotConverged
+from ..validation import positive
 
 
 @dataclass

@@ -17,14 +17,14 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm.auto import tqdm
 
-from .effects.clamp import Clamp
-from .effects.elasticity import Elasticity
-from .effects.tip_law import TipLawEffect
-from .scene import Scene
+from ..effects.clamp import Clamp
+from ..effects.elasticity import Elasticity
+from ..effects.tip_law import TipLawEffect
+from ..scene import Scene
 from .seta import Seta, SetaParams, build_seta
-from .solvers.result import NotConverged
+from ..solvers.result import NotConverged
 from .tip_law import TipLaw
-from .validation import positive, positive_int
+from ..validation import positive, positive_int
 
 
 @dataclass

@@ -10,7 +10,7 @@ scenario) and was not measured on a GPU, where it may be the faster route.
 """
 from __future__ import annotations
 
-from .validation import choice
+from ..validation import choice
 
 # every preset solves by the Newton route: Newton first (25 iterations, exact tangent), else a step
 # relaxed (viscous) to 1e-4 and Newton, relaxation to tol where Newton fails

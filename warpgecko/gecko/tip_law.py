@@ -70,7 +70,7 @@ class TipLaw:
 
     @staticmethod
     def from_pulloff(result) -> "TipLaw":
-        """Fit the branches of a ``warpgecko.pulloff.PulloffResult``: A-B and B-C from the pull,
+        """Fit the branches of a ``warpgecko.gecko.spatula_pulloff.PulloffResult``: A-B and B-C from the pull,
         D-E from the push back."""
         rows, lab = result.rows, result.labels
         missing = [k for k in "ACDE" if k not in lab]
