@@ -44,10 +44,12 @@ def test_bad_parameters_are_named(kw, match):
 
 @pytest.fixture(scope="module")
 def coarse_run(tmp_path_factory):
-    """The scenario on a coarse mesh (40 + 8 elements, 5 nm steps), with the Newton check."""
+    """The scenario on a coarse mesh (100 + 10 elements, 3 nm at the pad, 5 nm steps), with the
+    Newton check. Coarser pads (7.5 nm elements at 40 + 8) peel by element-sized front jumps whose
+    sequence depends on round-off (the protocol records them as "front jump"; docs/model.md)."""
     out = tmp_path_factory.mktemp("spatula")
     rrd = out / "spatula.rrd"
-    cmd = [sys.executable, str(SCENARIO), "--out", str(out), "--device", "cpu", "--n-pad", "40", "--n-shaft", "8",
+    cmd = [sys.executable, str(SCENARIO), "--out", str(out), "--device", "cpu", "--n-pad", "100", "--n-shaft", "10",
            "--du", "5", "--solver", "relax", "--quiet", "--newton-check", "--record", str(rrd)]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
     assert res.returncode == 0, res.stderr[-3000:]

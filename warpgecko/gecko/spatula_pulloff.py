@@ -20,7 +20,11 @@ the clamp pulls the spatula away from the substrate. Phases:
 A jump is a dynamic event: detected when a step moves some node by more than
 ``jump_factor`` |du| + ``jump_floor`` (a continuous branch moves with the clamp), located by
 bisection to ``locate_tol`` and recorded as a marked pair of rows, never as a path of equilibria.
-Every recorded row is a converged equilibrium of the solver that produced it.
+On the pull branch a jump is the jump-off only if, under the full law, it leaves at most
+``jump_off_adhered_fraction`` of the adhered length; a smaller loss is the peel front advancing by a
+jump of about one element (a mesh coarser than the ~1 nm the front needs), recorded as a
+"front jump" marker, and the pull goes on. Every recorded row is a converged equilibrium of the
+solver that produced it.
 """
 from __future__ import annotations
 
@@ -63,6 +67,7 @@ class PulloffConfig:
     jump_factor: float = 10.0
     jump_floor: float = 2.0  # nm
     locate_tol: float = 0.05  # nm
+    jump_off_adhered_fraction: float = 0.5  # a pull-branch jump leaving more adhered length is a front jump
     P_tol: float = 1e-3  # nN, |P| at state B
     max_steps: int = 5000
     locate_max_iter: int = 300_000  # iteration cap of a solve while locating a jump
@@ -71,7 +76,7 @@ class PulloffConfig:
 
     def __post_init__(self):
         for name in ("du", "du_approach", "zip_fraction", "contact_gap", "release_gap", "jump_factor", "jump_floor",
-                     "locate_tol", "P_tol"):
+                     "locate_tol", "P_tol", "jump_off_adhered_fraction"):
             positive(name, getattr(self, name))
         if not self.u_push < 0:
             raise ValueError(f"u_push (state A displacement, nm) must be < 0; got {self.u_push}")
@@ -142,6 +147,11 @@ class Pulloff:
         limit = self.cfg.jump_factor * abs(b.z - a.z) + self.cfg.jump_floor
         return self._moved(a, b) > limit or abs(b.adhered - a.adhered) > limit
 
+    def _releases(self, lo: Row, past: Row) -> bool:
+        """A pull-branch jump is the jump-off if it leaves at most ``jump_off_adhered_fraction`` of
+        the adhered length (under the full law)."""
+        return past.adhered <= self.cfg.jump_off_adhered_fraction * lo.adhered
+
     @staticmethod
     def _predict(last: Row, prev: Row | None, z: float):
         """Secant predictor: extrapolate positions and rotations linearly in z."""
@@ -176,11 +186,14 @@ class Pulloff:
 
     # ------------------------------------------------------------------ a branch with jumps
     def advance(self, rows: list[Row], z_to: float, dz: float, branch: str, jump_label: str, after: str,
-                stop=None, on_jump=None) -> tuple[list[Row], int | None]:
+                stop=None, on_jump=None, is_jump=None) -> tuple[list[Row], int | None]:
         """Step from rows[-1] towards z_to by dz; at the first jump locate it and record the pair
         (last stable row, jump marker, first row after it); then continue with branch ``after``.
         ``stop(row)`` may end the walk early; ``on_jump()`` runs before the state after the jump is
-        solved. Returns (rows, index of the last stable row before the jump, or None)."""
+        solved. ``is_jump(lo, past)``, if given, decides from the last stable row and the equilibrium
+        past the jump under the unchanged law whether it is the jump sought; if not, the pair is
+        recorded with a "front jump" marker and the walk goes on along ``branch``.
+        Returns (rows, index of the last stable row before the jump, or None)."""
         last, prev = rows[-1], (rows[-2] if len(rows) > 1 and rows[-2].branch == rows[-1].branch else None)
         sgn = np.sign(z_to - last.z)
         jump_at = None
@@ -202,6 +215,14 @@ class Pulloff:
                         lo = mid
                 if rows[-1] is not lo:
                     rows.append(lo)
+                if is_jump is not None:
+                    past = self.solve(z_hi, new.state, branch)
+                    if not is_jump(lo, past):
+                        rows.append(Row(lo.z, lo.P, "front jump", lo.state, lo.adhered, lo.front, lo.min_gap, 0, 0.0,
+                                        "jump", lo.attraction))
+                        rows.append(past)
+                        prev, last = None, past
+                        continue
                 jump_at = len(rows) - 1
                 rows.append(Row(lo.z, lo.P, jump_label, lo.state, lo.adhered, lo.front, lo.min_gap, 0, 0.0, "jump",
                                 lo.attraction))
@@ -245,7 +266,7 @@ class Pulloff:
             adh = self.sp.adhesion
             rows, c = self.advance([rows[-1]], z_B + cfg.max_pull, cfg.du, "A-C", "jump-off", "C-E",
                                    stop=lambda r: r.branch == "C-E" and r.min_gap > cfg.release_gap,
-                                   on_jump=lambda: adh.set_attraction(0.0))
+                                   on_jump=lambda: adh.set_attraction(0.0), is_jump=self._releases)
             adh.set_attraction(1.0)
             if c is None or rows[-1].min_gap <= cfg.release_gap:
                 raise NotConverged(f"no jump-off and release within u = {cfg.max_pull} nm of state B")
