@@ -22,9 +22,11 @@ def test_batched_copies_with_own_parameters_match_single_solves():
     nets = [cantilever_network(n, L, material=Material(E, 0.2)) for E in Es]
     model = Model(nets)
     per_n, per_f = nets[0].n_nodes, nets[0].n_frames
-    tips = np.arange(3) * per_n + per_n - 1
-    clamp = Clamp(model, nodes=np.arange(3) * per_n, frames=np.arange(3) * per_f + per_f - 1)
-    scene = Scene(model, [Elasticity(model), PointLoad(model, tips, [(0, 0, -p) for p in loads])], [clamp],
+    tips = model.each_copy("node", [per_n - 1]).ravel()
+    assert tips.tolist() == [per_n - 1, 2 * per_n - 1, 3 * per_n - 1]
+    clamp = Clamp(model, nodes=[0], frames=[per_f - 1])  # copy-local: the same in every copy
+    loads_per_copy = [[(0, 0, -p)] for p in loads]  # (n_copies, 1 node, 3)
+    scene = Scene(model, [Elasticity(model), PointLoad(model, [per_n - 1], loads_per_copy)], [clamp],
                   force_scale=5.0, length_scale=L)
     batch = Relaxation(scene, tol=1e-10).solve(model.state(), model.control())
     assert batch.converged and batch.residual.shape == (3,)
@@ -126,3 +128,18 @@ def test_unlisted_effects_are_neither_compiled_nor_launched():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-3000:]
     assert "OK" in out.stdout
+
+
+def test_each_copy_maps_copy_local_indices_and_rejects_bad_ones():
+    """User code names copy-local indices; the Model maps them (also for copies of different sizes)."""
+    m = Model([cantilever_network(4), cantilever_network(6)])
+    assert m.each_copy("node", [0, 4]).tolist() == [[0, 4], [5, 9]]
+    assert m.each_copy("node", [[4], [6]]).tolist() == [[4], [11]]  # each copy its own tip
+    with pytest.raises(ValueError, match=r"copy-local node indices must lie in 0\.\.4"):
+        m.each_copy("node", [5])  # beyond the smaller copy
+    with pytest.raises(ValueError, match="item must be"):
+        m.each_copy("vertex", [0])
+    with pytest.raises(ValueError, match="PointLoad values"):
+        PointLoad(m, [4], [(0, 0, 1), (0, 0, 2), (0, 0, 3)])
+    clamp = Clamp(m, nodes=[0], frames=[[4], [6]])
+    assert clamp.nodes.tolist() == [0, 5] and clamp.frames.tolist() == [4, 11]

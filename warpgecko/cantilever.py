@@ -56,17 +56,15 @@ def cantilever(n_elements: int = 100, length: float = 1000.0, tip_force=(0.0, 0.
     F, M = finite("tip_force (nN)", tip_force).reshape(3), finite("tip_moment (aJ)", tip_moment).reshape(3)
     net = cantilever_network(n_elements, length, section, material)
     model = Model(net, copies=copies, dtype=dtype, device=device)
-    per = (net.n_nodes, net.n_frames)
-    base_n = np.arange(copies) * per[0]
-    base_f = np.arange(copies) * per[1]
-    tip_nodes = base_n + net.n_nodes - 1
-    tip_frames = base_f + net.frame_of(net.n_edges - 1)
-    clamp = Clamp(model, nodes=base_n, frames=base_f + net.n_frames - 1)
+    tip_node, tip_frame = net.n_nodes - 1, net.frame_of(net.n_edges - 1)
+    clamp = Clamp(model, nodes=[0], frames=[net.n_frames - 1])
     effects = [Elasticity(model)]
     if np.any(F):
-        effects.append(PointLoad(model, tip_nodes, F))
+        effects.append(PointLoad(model, [tip_node], F))
     if np.any(M):
-        effects.append(PointMoment(model, tip_frames, M))
+        effects.append(PointMoment(model, [tip_frame], M))
+    tip_nodes = model.each_copy("node", [tip_node]).ravel()
+    tip_frames = model.each_copy("frame", [tip_frame]).ravel()
     scale = force_scale or (np.linalg.norm(F) if np.any(F) else (np.linalg.norm(M) / length if np.any(M) else 1.0))
     scene = Scene(model, effects, [clamp], force_scale=scale, length_scale=length)
     s = section or Section.circle(100.0)

@@ -49,6 +49,9 @@ class Model:
         h = self.host
         self.n_nodes, self.n_edges = len(h["node_X0"]), len(h["edge_L0"])
         self.n_frames, self.n_hinges = len(h["frame_q0"]), len(h["hinge_ell"])
+        #: per item kind ('node', 'edge', 'frame', 'hinge'): each copy's first global index and count
+        self.copy_offsets = {item: np.searchsorted(h[f"{item}_copy"], np.arange(self.n_copies)) for item in _ITEM_OF}
+        self.copy_counts = {item: np.bincount(h[f"{item}_copy"], minlength=self.n_copies) for item in _ITEM_OF}
         self._upload()
 
     # ------------------------------------------------------------------ building
@@ -114,6 +117,26 @@ class Model:
             displacement=wp.zeros(self.n_copies, dtype=self.types.vec3, device=self.device),
             load_factor=wp.ones(self.n_copies, dtype=self.dtype, device=self.device),
         )
+
+    def each_copy(self, item: str, local) -> np.ndarray:
+        """Global indices, shape (n_copies, n), of copy-local indices of ``item`` ('node', 'edge',
+        'frame', 'hinge'): ``local`` holds n indices in a copy's own numbering (0 .. its count - 1),
+        the same for every copy, or an (n_copies, n) array with each copy's own."""
+        if item not in _ITEM_OF:
+            raise ValueError(f"item must be one of {tuple(_ITEM_OF)}; got {item!r}")
+        idx = np.asarray(local, dtype=np.int64)
+        if idx.ndim == 2 and idx.shape[0] == self.n_copies:
+            per_copy = idx
+        elif idx.ndim <= 1:
+            per_copy = np.broadcast_to(idx.reshape(1, -1), (self.n_copies, idx.size))
+        else:
+            raise ValueError(f"copy-local {item} indices must have shape (n,) or ({self.n_copies}, n); "
+                             f"got {idx.shape}")
+        counts = self.copy_counts[item][:, None]
+        if per_copy.size and (per_copy.min() < 0 or np.any(per_copy >= counts)):
+            raise ValueError(f"copy-local {item} indices must lie in 0..{int(counts.min()) - 1} (the smallest copy "
+                             f"has {int(counts.min())} {item}s); got {np.unique(per_copy).tolist()[:8]}")
+        return self.copy_offsets[item][:, None] + per_copy
 
     def copy_slices(self, item: str) -> list[slice]:
         """Index ranges of each copy's items ('node', 'edge', 'frame', 'hinge')."""

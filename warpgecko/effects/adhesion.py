@@ -30,10 +30,12 @@ def gauss_points(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 class PadAdhesion(Effect):
-    """Adhesion of the pad ``edges``; ``width(S)`` (nm) gives the pad width at reference arc length
-    S, ``edge_S`` the (S_i, S_j) of each edge; h (nm), A_H (aJ), r0 (nm). ``quadrature``: 'exact'
-    (the element's volume integral in closed form, with the width at the element midpoint) or
-    'gauss' (``n_gauss`` points per element, as in the paper)."""
+    """Adhesion of the pad ``edges`` (copy-local indices, ``Model.each_copy``); ``width(S)`` (nm)
+    gives the pad width at reference arc length S, ``edge_S`` the (S_i, S_j) of each edge (shape
+    (n, 2), or (n_copies, n, 2) with each copy's own); h (nm), A_H (aJ), r0 (nm). ``quadrature``:
+    'exact' (the element's volume integral in closed form, with the width at the element midpoint)
+    or 'gauss' (``n_gauss`` points per element, as in the paper). ``edges`` (global) and ``quad_S``
+    are ordered copy by copy."""
 
     def __init__(self, model, edges, edge_S, width, h: float, A_H: float = 0.1, r0: float = 0.4,
                  variant: str = "paper", quadrature: str = "exact", n_gauss: int = 2, d_c: float | None = None):
@@ -44,8 +46,13 @@ class PadAdhesion(Effect):
         A_H = float(positive("A_H (Hamaker constant, aJ)", A_H))
         r0 = float(positive("r0 (LJ equilibrium spacing, nm)", r0))
         d_c = 0.5 * D_EQ_FACTOR * r0 if d_c is None else float(positive("d_c (regularisation distance, nm)", d_c))
-        edges = np.asarray(edges, dtype=np.int64)
-        S = np.asarray(edge_S, dtype=float).reshape(len(edges), 2)
+        edges = model.each_copy("edge", edges)
+        try:
+            S = np.broadcast_to(np.asarray(edge_S, dtype=float), edges.shape + (2,)).reshape(-1, 2)
+        except ValueError:
+            raise ValueError(f"edge_S (nm) must have shape ({edges.shape[1]}, 2) or {edges.shape + (2,)}; "
+                             f"got {np.shape(edge_S)}") from None
+        edges = edges.ravel()
         xi, wg = gauss_points(int(n_gauss)) if self.quadrature == "gauss" else (np.array([0.5]), np.array([1.0]))
         Sg = S[:, :1] + xi[None, :] * (S[:, 1:] - S[:, :1])
         omega = np.asarray(width(Sg), dtype=float) * wg[None, :] * np.abs(S[:, 1:] - S[:, :1])

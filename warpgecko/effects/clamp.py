@@ -15,13 +15,13 @@ from ..kernels.constraints import constraints
 
 
 class Clamp:
+    """Clamp ``nodes`` and ``frames`` (copy-local indices, the same in every copy, or one row per
+    copy: see ``Model.each_copy``); ``self.nodes`` and ``self.frames`` hold the global ones."""
+
     def __init__(self, model, nodes=(), frames=(), moves: bool = True):
         self.model = model
-        self.nodes = np.unique(np.asarray(nodes, dtype=np.int64).ravel())
-        self.frames = np.unique(np.asarray(frames, dtype=np.int64).ravel())
-        for name, idx, n in (("nodes", self.nodes, model.n_nodes), ("frames", self.frames, model.n_frames)):
-            if idx.size and (idx.min() < 0 or idx.max() >= n):
-                raise ValueError(f"clamp {name} must lie in 0..{n - 1}; got {idx.tolist()}")
+        self.nodes = np.unique(model.each_copy("node", nodes))
+        self.frames = np.unique(model.each_copy("frame", frames))
         if not (self.nodes.size or self.frames.size):
             raise ValueError("a clamp needs at least one node or frame")
         self.moves = moves

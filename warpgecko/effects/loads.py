@@ -11,18 +11,27 @@ from .base import Effect
 
 
 class _Scaled(Effect):
-    """value[s] * load_factor[copy] added to the ``target`` items (state-independent)."""
+    """value[s] * load_factor[copy] added to the ``target`` items (state-independent). ``items``:
+    copy-local indices (``Model.each_copy``); ``values``: one vec3, one per item, or an
+    (n_copies, n_items, 3) array with each copy's own."""
 
     constant = True
     target = "node"
 
     def __init__(self, model, items, values):
         super().__init__(model)
-        n_items = model.n_nodes if self.target == "node" else model.n_frames
-        idx = np.atleast_1d(np.asarray(items, dtype=np.int64))
-        if idx.size == 0 or idx.min() < 0 or idx.max() >= n_items:
-            raise ValueError(f"{type(self).__name__} {self.target}s must lie in 0..{n_items - 1}; got {items!r}")
-        vals = np.broadcast_to(finite(f"{type(self).__name__} value", values), (idx.size, 3))
+        local = np.atleast_1d(np.asarray(items, dtype=np.int64))
+        if local.size == 0:
+            raise ValueError(f"{type(self).__name__} needs at least one {self.target}")
+        glob = model.each_copy(self.target, local)
+        v = finite(f"{type(self).__name__} value", values)
+        try:
+            vals = np.broadcast_to(v, glob.shape + (3,)).reshape(-1, 3)
+        except ValueError:
+            raise ValueError(f"{type(self).__name__} values must be a vec3, one per {self.target} "
+                             f"({glob.shape[1]}, 3) or one per copy and {self.target} {glob.shape + (3,)}; "
+                             f"got shape {np.shape(values)}") from None
+        idx = glob.ravel()
         t, dev = model.types, model.device
         self.items = wp.array(idx.astype(np.int32), dtype=wp.int32, device=dev)
         self.values = wp.array(vals.astype(t.np), dtype=t.vec3, device=dev)
@@ -53,8 +62,9 @@ class ViscousDrag(Effect):
     static = False
 
     def __init__(self, model, coefficient, nodes=None):
+        """``nodes``: copy-local indices (``Model.each_copy``), default all nodes."""
         super().__init__(model)
-        idx = np.arange(model.n_nodes) if nodes is None else np.asarray(nodes, dtype=np.int64)
+        idx = np.arange(model.n_nodes) if nodes is None else model.each_copy("node", nodes).ravel()
         c = np.broadcast_to(positive("drag coefficient c", coefficient), idx.shape)
         self.items = wp.array(idx.astype(np.int32), dtype=wp.int32, device=model.device)
         self.coeff = wp.array(c.astype(model.types.np), dtype=model.dtype, device=model.device)

@@ -33,20 +33,30 @@ def _coefficients(law: TipLaw):
 
 
 class TipLawEffect(Effect):
-    """P(u) of ``laws[law_of_tip[t]]`` at the tip ``nodes`` (u = z - z_ref, nm). The branch of every
-    tip lives in ``state.aux['tip_state']`` (0 attached, 1 released); ``update_events`` switches it."""
+    """P(u) of ``laws[law_of_tip[t]]`` at the tip ``nodes`` (copy-local indices,
+    ``Model.each_copy``; u = z - z_ref, nm). ``law_of_tip`` and ``z_ref`` (nm): one value, one per
+    tip, or an (n_copies, n_tips) array with each copy's own. ``self.nodes`` holds the global tips,
+    copy by copy. The branch of every tip lives in ``state.aux['tip_state']`` (0 attached,
+    1 released); ``update_events`` switches it."""
 
     def __init__(self, model, nodes, laws: list[TipLaw], law_of_tip=None, z_ref=0.0):
         super().__init__(model)
-        nodes = np.asarray(nodes, dtype=np.int64).ravel()
-        if nodes.size == 0 or nodes.min() < 0 or nodes.max() >= model.n_nodes:
-            raise ValueError(f"tip nodes must lie in 0..{model.n_nodes - 1}")
+        local = np.atleast_1d(np.asarray(nodes, dtype=np.int64))
+        if local.size == 0:
+            raise ValueError("TipLawEffect needs at least one tip node")
+        glob = model.each_copy("node", local)
+        nodes = glob.ravel()
         laws = list(laws)
-        which = np.zeros(nodes.size, dtype=np.int32) if law_of_tip is None else np.asarray(law_of_tip, np.int32)
-        if which.shape != nodes.shape or which.min() < 0 or which.max() >= len(laws):
+        try:
+            which = np.broadcast_to(np.asarray(0 if law_of_tip is None else law_of_tip, np.int32), glob.shape).ravel()
+            z_ref = np.broadcast_to(np.asarray(z_ref, float), glob.shape).ravel()
+        except ValueError:
+            raise ValueError(f"law_of_tip and z_ref must be one value, one per tip ({glob.shape[1]},) or one per "
+                             f"copy and tip {glob.shape}") from None
+        if which.min() < 0 or which.max() >= len(laws):
             raise ValueError(f"law_of_tip must give a law index 0..{len(laws) - 1} for each of the {nodes.size} tips")
-        self.nodes, self.laws, self.law_of_tip = nodes, laws, which
-        self.z_ref = np.broadcast_to(np.asarray(z_ref, float), nodes.shape).copy()
+        self.nodes, self.laws, self.law_of_tip = nodes, laws, which.copy()
+        self.z_ref = z_ref.copy()
         self.K = tip_law(model.dtype)
         t, dev = model.types, model.device
         parts = [_coefficients(law) for law in laws]

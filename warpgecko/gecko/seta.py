@@ -193,7 +193,8 @@ def geometry_report(p: SetaParams) -> dict:
 @dataclass
 class Seta:
     """A built seta. Per-copy arrays hold global (batch) indices of ``model``; per-edge and
-    per-branch arrays describe one copy (copy c's edge e is c * network.n_edges + e)."""
+    per-branch arrays describe one copy, in its own numbering (``model.each_copy`` maps them);
+    ``local_top``, ``local_top_frame`` and ``local_tips`` are the copy-local ones for effects."""
 
     params: SetaParams
     network: RodNetwork
@@ -208,6 +209,9 @@ class Seta:
     branch_tip: np.ndarray  # (341,) tip index 0..255 of level-4 branches, -1 otherwise
     branch_edges: np.ndarray  # (341, n_per_branch) edges of each branch, top to bottom
     report: dict
+    local_top: int = 0  # the top node, copy-local
+    local_top_frame: int = 0  # the top's boundary frame, copy-local
+    local_tips: np.ndarray | None = None  # (256,) the tips, copy-local
 
 
 def build_seta(params: SetaParams | None = None, copies: int = 1, dtype="float64", device=None) -> Seta:
@@ -254,13 +258,12 @@ def build_seta(params: SetaParams | None = None, copies: int = 1, dtype="float64
     tips[bt.tip[is_tip]] = end_node[is_tip]
 
     model = Model(net, copies=copies, dtype=dtype, device=device)
-    c = np.arange(copies)
     return Seta(
         params=p, network=net, model=model,
-        top_nodes=top + c * net.n_nodes,
-        top_frames=top_frame + c * net.n_frames,
-        tip_nodes=tips[None, :] + (c * net.n_nodes)[:, None],
+        top_nodes=model.each_copy("node", [top]).ravel(),
+        top_frames=model.each_copy("frame", [top_frame]).ravel(),
+        tip_nodes=model.each_copy("node", tips),
         edge_level=bt.level[edge_branch], edge_branch=edge_branch,
         branch_level=bt.level, branch_parent=bt.parent, branch_tip=bt.tip, branch_edges=branch_edges,
-        report=geometry_report(p),
+        report=geometry_report(p), local_top=int(top), local_top_frame=int(top_frame), local_tips=tips,
     )

@@ -44,8 +44,8 @@ def build_seta_scene(params: SetaParams, law: TipLaw, copies: int = 1, dtype="fl
     Z = 0, the spatula's state B) and the clamp at the top node and cross-section."""
     seta = build_seta(params, copies=copies, dtype=dtype, device=device)
     m = seta.model
-    tips = TipLawEffect(m, seta.tip_nodes.ravel(), [law])
-    clamp = Clamp(m, nodes=seta.top_nodes, frames=seta.top_frames)
+    tips = TipLawEffect(m, seta.local_tips, [law])
+    clamp = Clamp(m, nodes=[seta.local_top], frames=[seta.local_top_frame])
     scale = max(abs(law.P_max_nN), 1.0)
     scene = Scene(m, [Elasticity(m), tips], [clamp], force_scale=scale, length_scale=params.H0)
     return SetaScene(seta, scene, tips, clamp)

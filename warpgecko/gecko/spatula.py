@@ -153,12 +153,11 @@ def build_spatula(params: SpatulaParams | None = None, copies: int = 1, dtype="f
     p = params or SpatulaParams()
     net, bf = spatula_network(p)
     model = Model(net, copies=copies, dtype=dtype, device=device)
-    nn, nf = net.n_nodes, net.n_frames
     S = p.node_S()
-    pad_edges = np.concatenate([np.arange(p.n_pad) + c * net.n_edges for c in range(copies)])
-    edge_S = np.tile(np.column_stack([S[:p.n_pad], S[1:p.n_pad + 1]]), (copies, 1))
-    adh = PadAdhesion(model, pad_edges, edge_S, p.width, p.h, p.A_H, p.r0, p.adhesion, p.quadrature, p.n_gauss)
-    clamp_nodes = np.arange(copies) * nn + nn - 1
-    clamp = Clamp(model, nodes=clamp_nodes, frames=np.arange(copies) * nf + bf)
+    edge_S = np.column_stack([S[:p.n_pad], S[1:p.n_pad + 1]])
+    adh = PadAdhesion(model, np.arange(p.n_pad), edge_S, p.width, p.h, p.A_H, p.r0, p.adhesion, p.quadrature,
+                      p.n_gauss)
+    clamp = Clamp(model, nodes=[net.n_nodes - 1], frames=[bf])
+    clamp_nodes = clamp.nodes
     scene = Scene(model, [Elasticity(model), adh], [clamp], force_scale=1.0, length_scale=p.L_sp)
     return Spatula(p, scene, adh, clamp, S, clamp_nodes, float(net.arrays()["node_X0"][-1, 2]))
