@@ -138,12 +138,6 @@ class Model:
                              f"has {int(counts.min())} {item}s); got {np.unique(per_copy).tolist()[:8]}")
         return self.copy_offsets[item][:, None] + per_copy
 
-    def copy_slices(self, item: str) -> list[slice]:
-        """Index ranges of each copy's items ('node', 'edge', 'frame', 'hinge')."""
-        ids = self.host[f"{item}_copy"]
-        bounds = np.searchsorted(ids, np.arange(self.n_copies + 1))
-        return [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
-
     @property
     def n_dofs(self) -> int:
         """3 translations per node and 3 rotations (spatial spins) per frame."""

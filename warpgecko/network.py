@@ -130,9 +130,6 @@ class RodNetwork:
         i, j, _ = self._edges[e]
         return float(np.linalg.norm(self._X[j] - self._X[i]))
 
-    def edges_at(self, node: int) -> list[int]:
-        return [e for e, (i, j, _) in enumerate(self._edges) if node in (i, j)]
-
     def _bend_stiffness(self, e: int) -> np.ndarray:
         s, m = self._sections[e], self._materials[e]
         return np.array([m.E * s.I1, m.E * s.I2, m.G * s.J])

@@ -72,11 +72,6 @@ def matrix_from_quat(q: np.ndarray) -> np.ndarray:
     ], -2)
 
 
-def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rotate vectors v (..., 3) by unit quaternions q (..., 4)."""
-    return np.einsum("...ij,...j->...i", matrix_from_quat(q), v)
-
-
 def frame_from_axis(d3: np.ndarray, d1_hint: np.ndarray | None = None) -> np.ndarray:
     """Quaternion of the frame (d1, d2, d3) with d3 along ``d3`` and d1 the part of ``d1_hint``
     normal to it (default: whichever global axis is least parallel to d3)."""

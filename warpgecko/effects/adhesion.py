@@ -57,9 +57,9 @@ class PadAdhesion(Effect):
         Sg = S[:, :1] + xi[None, :] * (S[:, 1:] - S[:, :1])
         omega = np.asarray(width(Sg), dtype=float) * wg[None, :] * np.abs(S[:, 1:] - S[:, :1])
         positive("pad width w(S) at the quadrature points (nm)", omega)
-        self.K = adhesion(model.dtype, self.variant == "consistent", self.quadrature == "exact")
+        self.kernels = adhesion(model.dtype, self.variant == "consistent", self.quadrature == "exact")
         t, dev, n = model.types, model.device, len(edges)
-        p = self.K.PadParams()
+        p = self.kernels.PadParams()
         p.a = wp.full(n, model.dtype(A_H / (2.0 * np.pi * r0**3)), dtype=model.dtype, device=dev)
         p.r0 = wp.full(n, model.dtype(r0), dtype=model.dtype, device=dev)
         p.d_c = wp.full(n, model.dtype(d_c), dtype=model.dtype, device=dev)
@@ -69,7 +69,7 @@ class PadAdhesion(Effect):
         p.omega = wp.array(omega.astype(t.np), dtype=model.dtype, device=dev)
         self.params, self.edges, self.h, self.A_H, self.r0 = p, edges, h, A_H, r0
         self.quad_S = Sg
-        self._stencil = Stencil(model, "edge", self.K.pad_adhesion, p, edges,
+        self._stencil = Stencil(model, "edge", self.kernels.pad_adhesion, p, edges,
                                 columns=None if self.variant == "consistent" else (0, 1))
         self._gap = wp.zeros((n, len(xi)), dtype=model.dtype, device=dev)
         self._traction = wp.zeros((n, len(xi)), dtype=model.dtype, device=dev)
@@ -98,7 +98,7 @@ class PadAdhesion(Effect):
         """Lowest bottom-face gap (nm) and normal traction (GPa, > 0 repulsive) per element ('exact')
         or Gauss point, arrays (n_edges, n_points) ordered like ``edges``; ``quad_S`` holds their S."""
         m = self.model
-        wp.launch(self.K.pad_state, dim=len(self.edges), device=m.device,
+        wp.launch(self.kernels.pad_state, dim=len(self.edges), device=m.device,
                   inputs=[self.params, self._stencil.items, m.edge_i, m.edge_j, m.edge_frame, state.x, state.q,
                           self._gap, self._traction])
         return self._gap.numpy().astype(np.float64), self._traction.numpy().astype(np.float64)

@@ -57,10 +57,10 @@ class TipLawEffect(Effect):
             raise ValueError(f"law_of_tip must give a law index 0..{len(laws) - 1} for each of the {nodes.size} tips")
         self.nodes, self.laws, self.law_of_tip = nodes, laws, which.copy()
         self.z_ref = z_ref.copy()
-        self.K = tip_law(model.dtype)
+        self.kernels = tip_law(model.dtype)
         t, dev = model.types, model.device
         parts = [_coefficients(law) for law in laws]
-        p = self.K.TipParams()
+        p = self.kernels.TipParams()
         p.law = wp.array(which, dtype=wp.int32, device=dev)
         p.z_ref = wp.array(self.z_ref.astype(t.np), dtype=model.dtype, device=dev)
         p.state = wp.zeros(nodes.size, dtype=wp.int32, device=dev)
@@ -70,7 +70,7 @@ class TipLawEffect(Effect):
             setattr(p, name.replace("_", ""), wp.array(np.array([getattr(law, name) for law in laws]).astype(t.np),
                                                       dtype=model.dtype, device=dev))
         self.params = p
-        self._stencil = Stencil(model, "node", self.K.tip_force, p, nodes, state_fields={"state": AUX_KEY})
+        self._stencil = Stencil(model, "node", self.kernels.tip_force, p, nodes, state_fields={"state": AUX_KEY})
         self._switched = wp.zeros(1, dtype=wp.int32, device=dev)
 
     def stencils(self) -> list[Stencil]:
@@ -82,7 +82,7 @@ class TipLawEffect(Effect):
     def update_events(self, state) -> int:
         self._stencil.bind(state)
         self._switched.zero_()
-        wp.launch(self.K.tip_events, dim=self.nodes.size, device=self.model.device,
+        wp.launch(self.kernels.tip_events, dim=self.nodes.size, device=self.model.device,
                   inputs=[self.params, self._stencil.items, state.x, self._switched])
         return int(self._switched.numpy()[0])
 

@@ -115,10 +115,6 @@ class SpatulaParams:
         shaft = np.linspace(self.L_p, self.L_sp, self.n_shaft + 1)[1:]
         return np.concatenate([pad, shaft])
 
-    def undeformed_height(self) -> float:
-        """Clamp height of the straight spatula standing on its lowest corner, nm."""
-        return self.L_sp * np.sin(self.alpha) + 0.5 * self.h * np.cos(self.alpha)
-
 
 @dataclass
 class Spatula:

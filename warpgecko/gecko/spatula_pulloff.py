@@ -93,16 +93,13 @@ class PulloffResult:
     def u(self, row: Row) -> float:
         return row.z - self.z_B
 
-    def branch_rows(self, *branches) -> list[Row]:
-        return [r for r in self.rows if r.branch in branches]
-
 
 class Pulloff:
-    """Runs the protocol on a ``Spatula`` with a ``primary`` solver (relaxation or Newton) and a
-    relaxation ``fallback`` for the steps the primary cannot take (first touch, jumps)."""
+    """Runs the protocol on a ``Spatula`` with a ``solver`` (``Relaxation`` or the Newton route
+    ``RelaxThenNewton``, which relaxes the steps Newton cannot take: first touches, jumps)."""
 
-    def __init__(self, spatula, primary, fallback=None, config: PulloffConfig | None = None, progress=True):
-        self.sp, self.primary, self.fallback = spatula, primary, fallback
+    def __init__(self, spatula, solver, config: PulloffConfig | None = None, progress=True):
+        self.sp, self.solver = spatula, solver
         self.cfg = config or PulloffConfig()
         self.ctl = spatula.model.control()
         self.progress = progress
@@ -122,9 +119,7 @@ class Pulloff:
         or (``required=False``, used while locating a jump) return None."""
         self.ctl.set_displacement((0.0, 0.0, z))
         cap = None if required else self.cfg.locate_max_iter  # for relaxation, near a fold
-        res = self.primary.solve(guess, self.ctl, max_iter=cap if self.fallback is None else None)
-        if not res.converged and self.fallback is not None:
-            res = self.fallback.solve(guess, self.ctl, max_iter=cap)
+        res = self.solver.solve(guess, self.ctl, max_iter=cap)
         if not res.converged:
             if not required:
                 return None
