@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from warpgecko.cli import device, positive, positive_list, subset
+from warpgecko.io.cli import device, positive, positive_list, subset
 
 L, D, E = 1000.0, 100.0, 2.0
 EI = E * np.pi * D**4 / 64.0
@@ -77,6 +77,29 @@ def throughput(c, method, iterations):
     return el / n * 1e6, n
 
 
+def kernel_time(c, method, bodies=50):
+    """GPU time of the kernels alone per iteration (Warp's CUDA activity timers over ``bodies`` eager
+    launches of the loop body), in microseconds, and the five costliest kernels (us per iteration)."""
+    import warp as wp
+
+    from warpgecko import Relaxation
+
+    m = c.model
+    R = Relaxation(c.scene, method=method, tol=1e-8, max_iter=8, chunk=8)
+    R.solve(m.state(), m.control())
+    R.st.assign(m.state())
+    R._reset_dynamics()
+    wp.timing_begin(cuda_filter=wp.TIMING_KERNEL)
+    for _ in range(bodies):
+        R._body()
+    results = wp.timing_end()
+    per = {}
+    for r in results:
+        per[r.name] = per.get(r.name, 0.0) + r.elapsed * 1e3 / (4 * bodies)
+    top = dict(sorted(per.items(), key=lambda kv: -kv[1])[:5])
+    return sum(per.values()), top
+
+
 def solve_time(c, method, tol, max_iter):
     from warpgecko import Relaxation
 
@@ -105,7 +128,7 @@ def main(argv=None) -> int:
 
     wp.config.quiet = True
     from warpgecko.device import resolve_device
-    from warpgecko.outputs import environment, staged_output, write_csv, write_json
+    from warpgecko.io.outputs import environment, staged_output, write_csv, write_json
 
     device = resolve_device(args.device)
     gpu = device.startswith("cuda")
@@ -135,9 +158,13 @@ def main(argv=None) -> int:
                 row = {"what": "throughput", "device": device, "nodes": n, "batch": B, "method": meth,
                        "us_per_iter": us, "node_it_per_s": n * B / (us * 1e-6), "iterations": done, "wall_s": None,
                        "converged": None, "tip_error_rel": None}
+                if gpu:  # where the time goes: kernels against the graph's launch overhead
+                    row["kernel_us_per_iter"], row["top_kernels_us_per_iter"] = kernel_time(c, meth)
                 rows.append(row)
                 print(f"through  {device:6s} n={n:5d} B={B:5d} {meth:8s}: {us:9.2f} us/iter, "
-                      f"{row['node_it_per_s']:.3g} node-it/s", flush=True)
+                      f"{row['node_it_per_s']:.3g} node-it/s"
+                      + (f", kernels alone {row['kernel_us_per_iter']:.2f} us/iter {row['top_kernels_us_per_iter']}"
+                         if gpu else ""), flush=True)
                 cap = int(args.max_solve_s / (us * 1e-6))
                 if B > 1 and b1_its.get((n, meth), cap + 1) > cap:
                     need = b1_its.get((n, meth), cap + 1)

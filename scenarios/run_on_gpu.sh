@@ -1,34 +1,69 @@
 #!/usr/bin/env bash
-# The GPU measurements of docs/ (benchmarks, spatula, seta, accuracy), one stage per call, on a
-# machine without network where Warp was installed into /tmp/site from a carried wheel
-# (docs/benchmarks.md says how). Results stay in /tmp/results between stages and are copied to $OUT.
-#   bash scenarios/run_on_gpu.sh bench|spatula|seta|accuracy|quick
-# quick: what fits one short call (the CPU/GPU agreement and the 336-node throughput, then the
-# spatula pull-off with the fast preset's mesh by relaxation alone), each part time-bounded.
-set -euo pipefail
-stage=${1:?stage: bench, spatula, seta, accuracy or quick}
+# The GPU measurements of docs/benchmarks.md, one stage per device call, on a machine without
+# network where Warp was unpacked into /tmp/site from the carried wheel (../shared/device/
+# prepare-warp-wheel.sh) and tqdm's wheel travels in .whl/extra/. Every part is time-bounded; results
+# accumulate in /tmp/results and are packed into $OUT/results.tgz after each part, so that a call
+# cut short still returns what it finished.
+#   bash scenarios/run_on_gpu.sh agree|bench|spatula|seta|accuracy
+# agree:   CPU/GPU agreement (cantilever, tree, the fast spatula curve, the stiff seta at 2 elements
+#          per branch; CPU runs in the background), then the relaxation throughput with kernel times
+# bench:   the full relaxation benchmark (336 and 2000 nodes, batch 1 and 1024, three methods)
+# spatula: the spatula curve on the GPU, relaxation alone and the Newton route, fast and default
+# seta:    the stiff and the soft seta on the GPU (tip law from docs/results/spatula_paper_300)
+set -uo pipefail
+stage=${1:?stage: agree, bench, spatula, seta or accuracy}
 out=${OUT:-/tmp/gpu-out}
 keep=/tmp/results
 export PYTHONPATH=/tmp/site PYTHONUNBUFFERED=1
-[ -d /tmp/site/warpgecko ] || python3 -m pip install -q --no-index --no-deps --no-build-isolation --target /tmp/site .
+python3 -m pip install -q --upgrade --no-index --no-deps --target /tmp/site .whl/extra/*.whl 2>/dev/null
+python3 -m pip install -q --upgrade --no-index --no-deps --no-build-isolation --target /tmp/site . || exit 3
 mkdir -p "$keep" "$out"
-nvidia-smi --query-gpu=name,driver_version --format=csv,noheader
+nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader | tee "$keep/gpu.txt"
+pack() { tar czf "$out/r$BASHPID.tgz" -C "$keep" . 2>/dev/null; mv -f "$out/r$BASHPID.tgz" "$out/results.tgz"; }
+part() {  # part SECONDS NAME COMMAND...: run bounded, log to $keep/NAME.log, pack
+  local limit=$1 name=$2; shift 2
+  local t0=$SECONDS
+  timeout "$limit" "$@" > "$keep/$name.log" 2>&1
+  local rc=$?
+  echo "$name: rc $rc, $((SECONDS - t0)) s" | tee -a "$keep/parts.txt"
+  tail -n 12 "$keep/$name.log"
+  pack
+}
+spatula_law=docs/results/spatula_paper_300
 case $stage in
+  agree)
+    part 380 spatula_fast_cpu python3 scenarios/spatula_pulloff.py --out "$keep/spatula_fast_cpu" --accuracy fast \
+      --device cpu --quiet &
+    part 380 seta2_cpu python3 scenarios/seta_pulloff.py --out "$keep/seta2_cpu" --spatula $spatula_law \
+      --n-per-branch 2 --device cpu --quiet &
+    part 150 bench_agree python3 scenarios/bench_relaxation.py --out "$keep/bench_agree" --device cuda \
+      --nodes 336,2000 --methods viscous --compare-cpu --max-solve-s 10 --no-pyelastica
+    part 100 spatula_fast_gpu python3 scenarios/spatula_pulloff.py --out "$keep/spatula_fast_gpu" --accuracy fast \
+      --device cuda --quiet
+    part 130 seta2_gpu python3 scenarios/seta_pulloff.py --out "$keep/seta2_gpu" --spatula $spatula_law \
+      --n-per-branch 2 --device cuda --quiet
+    wait
+    for s in spatula:spatula_fast seta:seta2; do
+      python3 scenarios/compare_runs.py "$keep/${s#*:}_cpu" "$keep/${s#*:}_gpu" --name "${s%%:*}_pulloff" \
+        --out "$keep/${s#*:}_cpu_vs_gpu.json" | tail -n 4
+    done
+    pack ;;
   bench)
-    python3 scenarios/bench_relaxation.py --out "$keep/bench" --device cuda --compare-cpu --max-solve-s 120 ;;
+    part 560 bench python3 scenarios/bench_relaxation.py --out "$keep/bench" --device cuda --max-solve-s 60 \
+      --no-pyelastica ;;
   spatula)
-    python3 scenarios/spatula_pulloff.py --out "$keep/spatula" --device cuda --quiet
-    python3 scenarios/spatula_pulloff.py --out "$keep/spatula_consistent" --adhesion consistent --device cuda --quiet ;;
+    part 150 spatula_fast_relax_gpu python3 scenarios/spatula_pulloff.py --out "$keep/spatula_fast_relax_gpu" \
+      --accuracy fast --solver relax --device cuda --quiet
+    part 200 spatula_default_gpu python3 scenarios/spatula_pulloff.py --out "$keep/spatula_default_gpu" \
+      --device cuda --quiet
+    part 220 spatula_default_relax_gpu python3 scenarios/spatula_pulloff.py --out "$keep/spatula_default_relax_gpu" \
+      --solver relax --device cuda --quiet ;;
   seta)
-    python3 scenarios/seta_pulloff.py --out "$keep/seta" --spatula "$keep/spatula" --device cuda --quiet
-    python3 scenarios/seta_pulloff.py --soft --out "$keep/seta_soft" --spatula "$keep/spatula" --device cuda --quiet ;;
-  quick)  # each part bounded, so that a short lease still returns the first one
-    timeout 170 python3 scenarios/bench_relaxation.py --out "$keep/quick_bench" --device cuda --nodes 336 \
-      --methods viscous --compare-cpu --max-solve-s 8 --no-pyelastica || echo "bench: rc $?"
-    timeout 150 python3 scenarios/spatula_pulloff.py --out "$keep/quick_spatula" --accuracy fast --solver relax \
-      --device cuda --quiet || echo "spatula: rc $?" ;;
+    part 200 seta_stiff_gpu python3 scenarios/seta_pulloff.py --out "$keep/seta_stiff_gpu" --spatula $spatula_law \
+      --device cuda --quiet
+    part 360 seta_soft_gpu python3 scenarios/seta_pulloff.py --soft --out "$keep/seta_soft_gpu" \
+      --spatula $spatula_law --device cuda --quiet ;;
   accuracy)
-    python3 scenarios/accuracy_vs_time.py --out "$keep/accuracy" --device cuda --quiet ;;
+    part 560 accuracy python3 scenarios/accuracy_vs_time.py --out "$keep/accuracy" --device cuda --quiet ;;
   *) echo "unknown stage $stage" >&2; exit 2 ;;
 esac
-cp -r "$keep/$stage"* "$out/"
