@@ -122,7 +122,8 @@ def main(argv=None) -> int:
                                    "max_rel_dP": float(np.abs(chk[:, 1] - chk[:, 2]).max() / out["P_max_nN"]),
                                    "tangent": "effects (the paper's for --adhesion paper)",
                                    "order_of_convergence_median": float(np.median(rates)) if rates.size else None,
-                                   "solves_showing_an_order": int(rates.size)}
+                                   "solves_showing_an_order": int(rates.size),
+                                   "rows_recomputed_with_exact_tangent": [float(u) for u in chk[chk[:, 4] > 0, 0]]}
         write_json(tmp / "spatula_pulloff.json", out)
         write_csv(tmp / "spatula_pulloff.csv", csv_rows(result))
         spatula_figure(result, sp, tmp / "spatula_pulloff.png",

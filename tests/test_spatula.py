@@ -73,6 +73,8 @@ def test_relaxation_agrees_with_newton_on_the_stable_branches(coarse_run):
     chk = s["newton_check"]
     assert chk["rows"] > 100
     assert chk["max_rel_dP"] <= 1e-4
+    # next to a fold the paper's tangent converges too slowly for 100 iterations: few such rows
+    assert len(chk["rows_recomputed_with_exact_tangent"]) <= 0.05 * chk["rows"]
     # the paper's approximate adhesion tangent (eqs. 25-29): Newton converges, linearly, as measured
     assert chk["solves_showing_an_order"] > 50
     assert 0.5 < chk["order_of_convergence_median"] < 1.5

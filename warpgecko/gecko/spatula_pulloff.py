@@ -367,8 +367,15 @@ def newton_check(result: PulloffResult, newton, adhesion) -> np.ndarray:
     """Recompute every recorded equilibrium of the stable branches with ``newton`` (warm-started
     from the relaxation's state at the same clamp displacement and with the same attraction
     factor); returns rows of (u_nm, P_relax_nN, P_newton_nN, median measured order of convergence
-    of that solve, NaN where too few iterations show it). Raises NotConverged where Newton fails."""
+    of that solve (NaN where too few iterations show it), 1 if ``newton`` did not converge within
+    its iterations and Newton with the exact tangent recomputed the row, else 0). With the paper's
+    approximate adhesion tangent (linear convergence) the rows next to a fold (the located ends of
+    the jumps, where the tangent is nearly singular) may need that. Raises NotConverged where both
+    fail."""
+    from ..solvers.newton import Newton
+
     ctl = newton.scene.model.control()
+    exact = None
     out = []
     try:
         for r in result.rows:
@@ -376,11 +383,15 @@ def newton_check(result: PulloffResult, newton, adhesion) -> np.ndarray:
                 continue
             adhesion.set_attraction(r.attraction)
             ctl.set_displacement((0.0, 0.0, r.z))
-            res = newton.solve(r.state, ctl)
+            res, used_exact = newton.solve(r.state, ctl), 0
+            if not res.converged and not newton.exact:
+                exact = exact or Newton(newton.scene, tol=newton.tol, max_iter=newton.max_iter, tangent="exact")
+                res, used_exact = exact.solve(r.state, ctl), 1
             if not res.converged:
                 raise NotConverged(f"Newton failed at u = {result.u(r):.3f} nm ({r.branch}): {res.message}")
             (R, _), = newton.scene.reactions(res.state, ctl)
-            out.append((result.u(r), r.P, float(R[0, 2]), float(np.median(res.rates)) if res.rates else np.nan))
+            out.append((result.u(r), r.P, float(R[0, 2]),
+                        float(np.median(res.rates)) if res.rates and not used_exact else np.nan, used_exact))
     finally:
         adhesion.set_attraction(1.0)
     return np.array(out)
