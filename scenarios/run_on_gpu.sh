@@ -4,14 +4,15 @@
 # prepare-warp-wheel.sh) and tqdm's wheel travels in .whl/extra/. Every part is time-bounded; results
 # accumulate in /tmp/results and are packed into $OUT/results.tgz after each part, so that a call
 # cut short still returns what it finished.
-#   bash scenarios/run_on_gpu.sh agree|bench|spatula|seta|accuracy
+#   bash scenarios/run_on_gpu.sh mini|agree|bench|spatula|seta|accuracy
+# mini:    the CPU/GPU agreement of the cantilever and the tree, the 336-node throughput
 # agree:   CPU/GPU agreement (cantilever, tree, the fast spatula curve, the stiff seta at 2 elements
 #          per branch; CPU runs in the background), then the relaxation throughput with kernel times
 # bench:   the full relaxation benchmark (336 and 2000 nodes, batch 1 and 1024, three methods)
 # spatula: the spatula curve on the GPU, relaxation alone and the Newton route, fast and default
 # seta:    the stiff and the soft seta on the GPU (tip law from docs/results/spatula_paper_300)
 set -uo pipefail
-stage=${1:?stage: agree, bench, spatula, seta or accuracy}
+stage=${1:?stage: mini, agree, bench, spatula, seta or accuracy}
 out=${OUT:-/tmp/gpu-out}
 keep=/tmp/results
 export PYTHONPATH=/tmp/site PYTHONUNBUFFERED=1
@@ -48,6 +49,9 @@ case $stage in
         --out "$keep/${s#*:}_cpu_vs_gpu.json" | tail -n 4
     done
     pack ;;
+  mini)  # what a lease of a few minutes answers: the CPU/GPU agreement and the 336-node throughput
+    part 170 bench_mini python3 scenarios/bench_relaxation.py --out "$keep/bench_mini" --device cuda \
+      --nodes 336 --methods viscous --compare-cpu --max-solve-s 5 --no-pyelastica ;;
   bench)
     part 560 bench python3 scenarios/bench_relaxation.py --out "$keep/bench" --device cuda --max-solve-s 60 \
       --no-pyelastica ;;
