@@ -118,12 +118,18 @@ def main(argv=None) -> int:
         if args.newton_check:
             chk = newton_check(result, Newton(sp.scene, max_iter=100), sp.adhesion)
             rates = chk[np.isfinite(chk[:, 3]), 3]
+            worst = int(np.argmax(np.abs(chk[:, 1] - chk[:, 2])))
             out["newton_check"] = {"rows": len(chk), "max_abs_dP_nN": float(np.abs(chk[:, 1] - chk[:, 2]).max()),
+                                   "max_abs_dP_at_u_nm": float(chk[worst, 0]),
                                    "max_rel_dP": float(np.abs(chk[:, 1] - chk[:, 2]).max() / out["P_max_nN"]),
                                    "tangent": "effects (the paper's for --adhesion paper)",
                                    "order_of_convergence_median": float(np.median(rates)) if rates.size else None,
                                    "solves_showing_an_order": int(rates.size),
-                                   "rows_recomputed_with_exact_tangent": [float(u) for u in chk[chk[:, 4] > 0, 0]]}
+                                   "rows_recomputed_with_exact_tangent": [float(u) for u in chk[chk[:, 4] > 0, 0]],
+                                   # the same measure without those rows (next to a fold the equilibrium is
+                                   # sensitive to the residual left by the relaxation's tolerance)
+                                   "max_rel_dP_off_folds": float(np.abs(chk[chk[:, 4] == 0, 1] - chk[chk[:, 4] == 0, 2])
+                                                                 .max(initial=0.0) / out["P_max_nN"])}
         write_json(tmp / "spatula_pulloff.json", out)
         write_csv(tmp / "spatula_pulloff.csv", csv_rows(result))
         spatula_figure(result, sp, tmp / "spatula_pulloff.png",

@@ -72,9 +72,12 @@ def test_relaxation_agrees_with_newton_on_the_stable_branches(coarse_run):
     _, _, s = coarse_run
     chk = s["newton_check"]
     assert chk["rows"] > 100
-    assert chk["max_rel_dP"] <= 1e-4
-    # next to a fold the paper's tangent converges too slowly for 100 iterations: few such rows
+    # next to a fold (the located ends of the jumps) the paper's tangent converges too slowly for
+    # 100 iterations, and the tangent's smallest eigenvalue is small, so the relaxation's residual
+    # tolerance (1e-6 nN) allows a larger error in P there than on the rest of the branches
     assert len(chk["rows_recomputed_with_exact_tangent"]) <= 0.05 * chk["rows"]
+    assert chk["max_rel_dP_off_folds"] <= 1e-4
+    assert chk["max_rel_dP"] <= 1e-3
     # the paper's approximate adhesion tangent (eqs. 25-29): Newton converges, linearly, as measured
     assert chk["solves_showing_an_order"] > 50
     assert 0.5 < chk["order_of_convergence_median"] < 1.5
