@@ -18,49 +18,52 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
-import numpy as np
-
-from warpgecko.io.cli import device, positive, positive_list, subset
-
+from warpgecko.io import cli
 
 FAMILIES = ("mesh", "newton", "tolerance", "variant", "float32", "preset")
 
 
 def parser():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--device", type=device, default="auto")
-    ap.add_argument("--meshes", type=positive_list(int, "--meshes"), default=[75, 150, 300, 600], help="pad elements of the mesh sweep")
-    ap.add_argument("--reference-mesh", type=positive(int, "--reference-mesh"), default=None, help="default: the finest of --meshes")
-    ap.add_argument("--tols", type=positive_list(float, "--tols"), default=[1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8])
-    ap.add_argument("--tol-mesh", type=positive(int, "--tol-mesh"), default=300, help="pad elements of the tolerance and variant sweeps")
-    ap.add_argument("--methods", type=subset("--methods", ("kinetic", "viscous", "fire")),
-                    default=["kinetic", "viscous", "fire"])
-    ap.add_argument("--du", type=positive(float, "--du"), default=2.0, help="displacement step, nm")
-    ap.add_argument("--newton-meshes", type=positive_list(int, "--newton-meshes"), default=None, help="default: --meshes")
-    ap.add_argument("--float32", action=argparse.BooleanOptionalAction, default=True)
-    ap.add_argument("--presets", type=subset("--presets", ("fast", "default", "reference"), empty_ok=True),
+    ap = cli.parser(__doc__)
+    cli.add_common(ap, record=False)
+    ap.add_argument("--meshes", type=cli.positive_list(int, "--meshes"), default=[75, 150, 300, 600],
+                    help="pad elements of the mesh sweep, comma-separated")
+    ap.add_argument("--reference-mesh", type=cli.positive(int, "--reference-mesh"),
+                    help="pad elements of the Newton reference (default: the finest of --meshes)")
+    ap.add_argument("--tols", type=cli.positive_list(float, "--tols"), default=[1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8],
+                    help="relaxation tolerances of the tolerance sweep (residual relative to 1 nN), comma-separated")
+    ap.add_argument("--tol-mesh", type=cli.positive(int, "--tol-mesh"), default=300,
+                    help="pad elements of the tolerance and variant sweeps")
+    ap.add_argument("--methods", type=cli.subset("--methods", ("kinetic", "viscous", "fire")),
+                    default=["kinetic", "viscous", "fire"], help="relaxation variants of the variant sweep, comma-separated")
+    ap.add_argument("--du", type=cli.positive(float, "--du"), default=2.0,
+                    help="displacement step of the sweeps, nm (a preset runs with its own)")
+    ap.add_argument("--newton-meshes", type=cli.positive_list(int, "--newton-meshes"),
+                    help="pad elements of the Newton sweep, comma-separated (default: --meshes)")
+    ap.add_argument("--float32", action=argparse.BooleanOptionalAction, default=True,
+                    help="also run the relaxation in float32 at --tol-mesh")
+    ap.add_argument("--presets", type=cli.subset("--presets", ("fast", "default", "reference"), empty_ok=True),
                     default=["fast", "default", "reference"],
                     help="named presets (warpgecko.gecko.presets) to run as they are, comma-separated; '' for none")
-    ap.add_argument("--families", type=subset("--families", FAMILIES, empty_ok=True), default=list(FAMILIES),
+    ap.add_argument("--families", type=cli.subset("--families", FAMILIES, empty_ok=True), default=list(FAMILIES),
                     help="which sweeps to run, comma-separated ('' for none)")
     ap.add_argument("--reference-from", metavar="JSON",
-                    help="take the reference from an earlier run's accuracy_vs_time.json instead of running it")
+                    help="take the reference from an earlier run's accuracy_vs_time.json instead of running it "
+                         "(default: run it)")
     ap.add_argument("--merge", nargs="*", default=[], metavar="JSON",
-                    help="add the rows of earlier runs (their accuracy_vs_time.json, same device) to this one's")
-    ap.add_argument("--quiet", action="store_true")
+                    help="add the rows of earlier runs (their accuracy_vs_time.json, same device) to this one's; "
+                         "default: none")
     return ap
 
 
 def run_one(setting, device, du, progress):
     """One pull-off to release; returns the row of measurements. A setting's own ``du`` (a preset's)
     overrides the sweep's."""
-    import warp as wp  # noqa: F401
-
-    from warpgecko import Relaxation, RelaxThenNewton
-    from warpgecko.gecko.spatula_pulloff import Pulloff, PulloffConfig, summary
     from warpgecko.gecko.spatula import SpatulaParams, build_spatula
+    from warpgecko.gecko.spatula_pulloff import Pulloff, PulloffConfig, summary
+    from warpgecko.solvers.route import route_settings, solver_route
 
     n_pad = setting["n_pad"]
     n_shaft = setting.get("n_shaft") or max(35, int(round(35 * n_pad / 300)))
@@ -69,11 +72,7 @@ def run_one(setting, device, du, progress):
     t0 = time.perf_counter()
     try:
         sp = build_spatula(SpatulaParams(n_pad=n_pad, n_shaft=n_shaft), dtype=setting["dtype"], device=device)
-        relax = Relaxation(sp.scene, method=setting["method"], tol=setting["tol"])
-        if setting["solver"] == "newton":  # Newton (exact tangent) polishing a loose relaxation
-            relax = RelaxThenNewton.on(sp.scene, method=setting["method"], tol=setting["tol"],
-                                       tangent=setting.get("tangent", "exact"), max_newton_iter=30,
-                                       newton_first=setting.get("newton_first", 0))
+        relax = solver_route(sp.scene, **route_settings(setting))
         res = Pulloff(sp, relax, config=PulloffConfig(du=du, push_back=False), progress=progress).run()
         s = summary(res, sp)
         row.update(ok=True, P_max_nN=s["P_max_nN"], u_jump_off_nm=s["u_jump_off_nm"], u_at_P_max_nm=s["u_at_P_max_nm"],
@@ -86,16 +85,21 @@ def run_one(setting, device, du, progress):
 
 
 def main(argv=None) -> int:
-    args = parser().parse_args(argv)
-    import warp as wp
-
-    wp.config.quiet = True
+    ap = parser()
+    args = ap.parse_args(argv)
+    cli.check_out(ap, args.out)
+    for path in [args.reference_from, *args.merge]:
+        if path is not None and not Path(path).is_file():
+            ap.error(f"{'--reference-from' if path == args.reference_from else '--merge'} {path}: no such file")
+    cli.start_warp(args.verbose)
     from warpgecko.device import resolve_device
+    from warpgecko.gecko.presets import spatula_preset
     from warpgecko.io.outputs import environment, staged_output, write_csv, write_json
 
-    from warpgecko.gecko.presets import spatula_preset
-
-    device = resolve_device(args.device)
+    try:
+        device = resolve_device(args.device)
+    except ValueError as err:
+        ap.error(f"--device: {err}")
     ref_mesh = args.reference_mesh or max(args.meshes)
     base = {"solver": "relax", "method": "viscous", "tol": 1e-6, "dtype": "float64"}
     plan = [dict(base, family="reference", solver="newton", n_pad=ref_mesh)]
@@ -133,7 +137,7 @@ def main(argv=None) -> int:
         r["preset"] = matches_preset(r)
     errors(rows)
     ref = rows[0]
-    with staged_output(args.out) as tmp:
+    with staged_output(args.out, "scenarios/accuracy_vs_time.py") as tmp:
         write_csv(tmp / "accuracy_vs_time.csv", rows)
         write_json(tmp / "accuracy_vs_time.json", {"reference": ref, "rows": rows, "environment": environment(device)})
         plot(rows, tmp / "accuracy_vs_time.png", device)
@@ -212,4 +216,4 @@ def plot(rows, path, device):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

@@ -18,14 +18,13 @@ Writes DIR/bench_relaxation.json, .csv and a PNG; prints a table.
 """
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from warpgecko.cli import device, positive, positive_list, subset
+from warpgecko.io import cli
 
 L, D, E = 1000.0, 100.0, 2.0
 EI = E * np.pi * D**4 / 64.0
@@ -33,18 +32,22 @@ P_TIP = 5.0 * EI / L**2  # nN
 
 
 def parser():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--device", type=device, default="auto")
-    ap.add_argument("--nodes", type=positive_list(int, "--nodes"), default=[336, 2000], help="comma-separated node counts")
-    ap.add_argument("--batch", type=positive(int, "--batch"), default=None, help="the large batch (default 1024 on GPU, 16 on CPU)")
-    ap.add_argument("--methods", type=subset("--methods", ("kinetic", "viscous", "fire")),
-                    default=["kinetic", "viscous", "fire"])
-    ap.add_argument("--tol", type=positive(float, "--tol"), default=1e-8)
-    ap.add_argument("--max-solve-s", type=positive(float, "--max-solve-s"), default=300.0,
-                    help="skip a time-to-equilibrium run whose estimate (from the batch-1 iterations) exceeds this")
-    ap.add_argument("--compare-cpu", action="store_true", help="also solve on the CPU and compare (GPU runs)")
-    ap.add_argument("--no-pyelastica", action="store_true")
+    ap = cli.parser(__doc__)
+    cli.add_common(ap, record=False, progress=False)
+    ap.add_argument("--nodes", type=cli.positive_list(int, "--nodes"), default=[336, 2000],
+                    help="node counts of the cantilevers, comma-separated")
+    ap.add_argument("--batch", type=cli.positive(int, "--batch"),
+                    help="the large batch, copies (default: 1024 on a GPU, 16 on the CPU)")
+    ap.add_argument("--methods", type=cli.subset("--methods", ("kinetic", "viscous", "fire")),
+                    default=["kinetic", "viscous", "fire"], help="relaxation variants, comma-separated")
+    ap.add_argument("--tol", type=cli.positive(float, "--tol"), default=1e-8,
+                    help="relaxation tolerance on the residual, relative to the tip load")
+    ap.add_argument("--max-solve-s", type=cli.positive(float, "--max-solve-s"), default=300.0,
+                    help="skip a time-to-equilibrium run whose estimate (from the batch-1 iterations) exceeds this, s")
+    ap.add_argument("--compare-cpu", action="store_true",
+                    help="also solve on the CPU and compare the equilibria (GPU runs; off by default)")
+    ap.add_argument("--no-pyelastica", action="store_true",
+                    help="leave out the PyElastica reference (default: measured on the CPU when installed)")
     return ap
 
 
@@ -100,14 +103,17 @@ def newton_reference(n_nodes):
 
 
 def main(argv=None) -> int:
-    args = parser().parse_args(argv)
-    import warp as wp
-
-    wp.config.quiet = True
+    ap = parser()
+    args = ap.parse_args(argv)
+    cli.check_out(ap, args.out)
+    cli.start_warp(args.verbose)
     from warpgecko.device import resolve_device
-    from warpgecko.outputs import environment, staged_output, write_csv, write_json
+    from warpgecko.io.outputs import environment, staged_output, write_csv, write_json
 
-    device = resolve_device(args.device)
+    try:
+        device = resolve_device(args.device)
+    except ValueError as err:
+        ap.error(f"--device: {err}")
     gpu = device.startswith("cuda")
     big = args.batch or (1024 if gpu else 16)
     nodes = args.nodes
@@ -187,7 +193,7 @@ def main(argv=None) -> int:
                           f"tip error {tt['tip_error_rel']:.1e}", flush=True)
                 except Exception as exc:  # report, do not hide
                     notes.append(f"PyElastica n={n} failed: {type(exc).__name__}: {exc}")
-    with staged_output(args.out) as tmp:
+    with staged_output(args.out, "scenarios/bench_relaxation.py") as tmp:
         write_json(tmp / "bench_relaxation.json", {"rows": rows, "notes": notes, "cpu_vs_gpu": compare,
                                                     "tip_force_nN": P_TIP, "tol": args.tol,
                                                     "environment": environment(device)})
@@ -256,4 +262,4 @@ def plot(rows, path, device):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

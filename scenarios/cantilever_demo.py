@@ -9,7 +9,6 @@ DIR/cantilever.json.
 """
 from __future__ import annotations
 
-import argparse
 import sys
 
 import numpy as np
@@ -17,16 +16,20 @@ import numpy as np
 from warpgecko.io import cli
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--device", type=cli.device, default="auto")
-    ap.add_argument("--elements", type=cli.positive(int, "--elements"), default=50)
-    ap.add_argument("--load", type=cli.positive(float, "--load"), default=5.0, help="P L^2 / EI")
-    args = ap.parse_args(argv)
-    import warp as wp
+def parser():
+    ap = cli.parser(__doc__)
+    cli.add_common(ap, record=False, progress=False)
+    ap.add_argument("--elements", type=cli.positive(int, "--elements"), default=50, help="rod elements")
+    ap.add_argument("--load", type=cli.positive(float, "--load"), default=5.0,
+                    help="the dead tip load as P L^2 / EI (dimensionless; 5 deflects the tip by about 0.7 L)")
+    return ap
 
-    wp.config.quiet = True
+
+def main(argv=None) -> int:
+    ap = parser()
+    args = ap.parse_args(argv)
+    cli.check_out(ap, args.out)
+    cli.start_warp(args.verbose)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -38,7 +41,10 @@ def main(argv=None) -> int:
     from warpgecko.io.outputs import environment, staged_output, write_json
     from warpgecko.protocol import follow
 
-    device = resolve_device(args.device)
+    try:
+        device = resolve_device(args.device)
+    except ValueError as err:
+        ap.error(f"--device: {err}")
     L = 1000.0
     EI = 2.0 * np.pi * 100.0**4 / 64.0
     P = args.load * EI / L**2
@@ -54,7 +60,7 @@ def main(argv=None) -> int:
            "max_position_difference_rel": float(np.abs(x_r - x_n).max() / L), "relaxation_iterations": relax.iterations,
            "relaxation_wall_s": relax.wall_s, "newton_iterations": sum(s.result.iterations for s in steps),
            "newton_wall_s": sum(s.result.wall_s for s in steps), "environment": environment(device)}
-    with staged_output(args.out) as tmp:
+    with staged_output(args.out, "scenarios/cantilever_demo.py") as tmp:
         fig, ax = plt.subplots(figsize=(6, 5))
         ax.plot([0, L], [0, 0], ":", color="0.6", label="unloaded")
         ax.plot(x_r[:, 0], x_r[:, 2], "-", lw=2, label=f"relaxation ({relax.iterations} iterations)")
@@ -76,4 +82,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

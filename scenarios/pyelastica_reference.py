@@ -86,11 +86,17 @@ warpgecko's only at tol >~ 2e-3.
 
 PyElastica 1.0.0's ``do_step``/``extend_stepper_interface`` path imports ``warning`` (a bug), so
 the stepper's instance method ``step(system, time, dt)`` is used. ``elastica`` is imported
-lazily: it is the optional 'bench' extra.
+lazily: it is the optional 'bench' extra (``pip install -e ".[bench]"``).
+
+Run as a script, it compares the two codes on one cantilever and writes DIR/pyelastica_reference.json:
+
+    python scenarios/pyelastica_reference.py --out out/pyelastica --elements 50
 """
 from __future__ import annotations
 
+import importlib.util
 import math
+import sys
 import time as _time
 from dataclasses import dataclass
 from typing import Any
@@ -389,3 +395,51 @@ def warpgecko_tip(n_elements: int, length: float = 1000.0, d: float = 100.0, E: 
                    material=Material(E, nu))
     steps = follow(Newton(c.scene), c.model.state(), c.model.control(), np.linspace(0, 1, load_steps + 1)[1:])
     return np.asarray(steps[-1].state.positions()[c.tip_nodes[0]], dtype=np.float64)
+
+
+def parser():
+    from warpgecko.io import cli
+
+    ap = cli.parser(__doc__.split("Problem.")[0] + "\n\n" + __doc__.split("\n\n")[-1])
+    cli.add_common(ap, record=False, progress=False, device_flag=False)
+    ap.add_argument("--elements", type=cli.positive(int, "--elements"), default=50, help="rod elements")
+    ap.add_argument("--load", type=cli.positive(float, "--load"), default=5.0,
+                    help="the dead tip load as P L^2 / EI (dimensionless), L = 1000 nm, d = 100 nm, E = 2 GPa")
+    ap.add_argument("--tol", type=cli.positive(float, "--tol"), default=1e-7,
+                    help="PyElastica's equilibrium: tip speed / omega1 below tol L (static_tip)")
+    ap.add_argument("--max-wall-s", type=cli.positive(float, "--max-wall-s"), default=600.0,
+                    help="give up PyElastica's damped dynamics after this wall time, s")
+    return ap
+
+
+def main(argv=None) -> int:
+    """PyElastica's equilibrium tip and step cost beside warpgecko's Newton tip, for one cantilever."""
+    from warpgecko.io import cli
+
+    ap = parser()
+    args = ap.parse_args(argv)
+    cli.check_out(ap, args.out)
+    if importlib.util.find_spec("elastica") is None:
+        ap.error("this comparison needs PyElastica, which is not installed: pip install -e \".[bench]\"")
+    cli.start_warp(args.verbose)
+    from warpgecko.io.outputs import environment, staged_output, write_json
+
+    EI = 2.0 * math.pi * 100.0**4 / 64.0
+    force = (0.0, 0.0, -args.load * EI / 1000.0**2)
+    own = static_tip(args.elements, tol=args.tol, tip_force=force, max_wall_s=args.max_wall_s)
+    ours = warpgecko_tip(args.elements, tip_force=force)
+    out = {"elements": args.elements, "tip_force_nN": force, "pyelastica": own, "warpgecko_tip_nm": ours,
+           "tip_difference_rel": float(np.linalg.norm(np.asarray(own["tip"]) - ours) / 1000.0),
+           "step_throughput": step_throughput(args.elements, tip_force=force), "environment": environment("cpu")}
+    with staged_output(args.out, "scenarios/pyelastica_reference.py") as tmp:
+        write_json(tmp / "pyelastica_reference.json", out)
+    print(f"PyElastica tip ({'converged' if own.get('converged') else 'NOT converged'}): {np.round(own['tip'], 3)} nm")
+    print(f"warpgecko tip (Newton):        {np.round(ours, 3)} nm")
+    print(f"|difference| / L = {out['tip_difference_rel']:.2e}   -> {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    from warpgecko.io import cli
+
+    sys.exit(cli.run(main))

@@ -24,38 +24,63 @@ def _seta(n_branch=8, m=4):
 def test_write_and_read_back(tmp_path):
     pytest.importorskip("rerun")
     path = tmp_path / "sub" / "run.rrd"
-    with recording.Recorder(path, application_id="warpgecko-test") as rec:
+    with recording.Recorder(path, application_id="warpgecko-test", u_timeline=recording.U_SETA,
+                            blueprint=recording.seta_blueprint) as rec:
         rec.substrate((-50.0, 250.0), (-50.0, 50.0))
+        rec.series("curve/P_uN/cascade", "cascade", (255, 0, 0), points=True)
         for k in range(5):
             c = _spatula()
             c[:, 2] += k
             tr = np.linspace(-0.5, 0.2, len(c) - 1) * (k + 1) / 5
-            recording.log_spatula_step(rec, k, u_nm=float(k), P_nN=-0.1 * k, centreline=c,
+            recording.log_spatula_step(rec, k, u_nm=float(k), P_nN=-0.1 * k, branch="A-C", centreline=c,
                                        segment_traction=tr, traction_range=(-0.5, 0.2))
         strips, tips = _seta()
         for j in range(3):
             released = np.arange(8) < 2 * j            # step 0: none released (empty strips)
-            recording.log_seta_step(rec, 10 + j, u_nm=5.0 + j, P_nN=1.0 - j, n_attached=int((~released).sum()),
-                                    branch_strips=strips, branch_released=released, tips=tips,
+            recording.log_seta_step(rec, 10 + j, u_nm=5.0 + j, P_nN=1000.0 - j, n_attached=int((~released).sum()),
+                                    equilibrium=j != 1, branch_strips=strips, branch_released=released, tips=tips,
                                     tip_attached=~released, radius=0.5, tip_radius=1.0)
         rec.points("extra/one_point", [0.0, 0.0, 0.0], (255, 255, 0))
     assert path.is_file()
 
     info = recording.read_recording(path)
     assert info["application_id"] == "warpgecko-test"
-    for e in ["substrate", "spatula/centreline", "plots/P_nN", "plots/u_nm", "plots/n_attached",
-              "seta/attached", "seta/released", "seta/tips", "extra/one_point"]:
+    for e in ["substrate", "spatula/centreline", "curve/A-C", "curve/P_uN/equilibrium", "curve/P_uN/cascade",
+              "tips/attached", "seta/attached", "seta/released", "seta/tips", "extra/one_point"]:
         assert e in info["entities"], (e, info["entities"])
     assert info["entities"] == sorted(info["entities"])
-    assert info["static_entities"] == ["substrate"]
+    assert info["static_entities"] == ["curve/P_uN/cascade", "substrate"]  # the series style is static
     spe = info["steps_per_entity"]
-    assert spe["spatula/centreline"] == 5
-    for e in ["seta/attached", "seta/released", "seta/tips", "plots/n_attached"]:
+    assert spe["spatula/centreline"] == spe["curve/A-C"] == 5
+    for e in ["seta/attached", "seta/released", "seta/tips", "tips/attached"]:
         assert spe[e] == 3, (e, spe[e])
-    assert spe["plots/P_nN"] == spe["plots/u_nm"] == 8      # shared by both scenarios
+    assert spe["curve/P_uN/equilibrium"] == 2 and spe["curve/P_uN/cascade"] == 1
     assert info["steps"] == [0, 1, 2, 3, 4, 10, 11, 12]
     assert info["n_steps"] == 8
     assert "substrate" not in spe
+    assert info["timelines"] == ["load_step", "u_nm"]
+    # the curve against u: x is the displacement (nm), y the force in uN
+    u, P = recording.read_series(path, "curve/P_uN/equilibrium", "u_nm")
+    assert u.tolist() == [5, 7] and P == pytest.approx([1.0, 0.998])
+    bp = info["blueprint"]
+    assert bp["timeline"] == "u_nm"
+    kinds = sorted(v[0] for v in bp["views"])
+    assert kinds == ["3D", "TimeSeries", "TimeSeries"]
+    assert {v[2] for v in bp["views"]} == {"/", "/curve", "/tips"}
+
+
+def test_spatula_replay_has_its_blueprint_and_a_u_timeline_in_pm(tmp_path):
+    pytest.importorskip("rerun")
+    path = tmp_path / "s.rrd"
+    with recording.Recorder(path, u_timeline=recording.U_SPATULA, blueprint=recording.spatula_blueprint) as rec:
+        for k, (u, P, b) in enumerate([(0.0, 0.0, "B-A"), (-2.0, -0.4, "B-A"), (184.53125, 5.9, "A-C")]):
+            recording.log_spatula_step(rec, k, u, P, b, _spatula(), np.zeros(9))
+    info = recording.read_recording(path)
+    assert info["timelines"] == ["load_step", "u_pm"] and info["blueprint"]["timeline"] == "u_pm"
+    assert sorted(v[0] for v in info["blueprint"]["views"]) == ["3D", "TimeSeries"]
+    u, P = recording.read_series(path, "curve/B-A", "u_pm")
+    assert u.tolist() == [-2000, 0] and P.tolist() == [-0.4, 0.0]
+    assert recording.read_series(path, "curve/A-C", "u_pm")[0].tolist() == [184531]
 
 
 def test_two_recordings_coexist(tmp_path):
@@ -64,16 +89,16 @@ def test_two_recordings_coexist(tmp_path):
     b = recording.Recorder(tmp_path / "b.rrd")
     for k in range(4):
         a.step(k)
-        a.scalar("plots/u_nm", k)
+        a.scalar("curve/u_nm", k)
         if k < 2:
             b.step(k)
-            b.scalar("plots/P_nN", -k)
+            b.scalar("curve/P_nN", -k)
     a.close()
     a.close()                                            # idempotent
     b.close()
     ia, ib = recording.read_recording(tmp_path / "a.rrd"), recording.read_recording(tmp_path / "b.rrd")
-    assert ia["entities"] == ["plots/u_nm"] and ia["n_steps"] == 4
-    assert ib["entities"] == ["plots/P_nN"] and ib["n_steps"] == 2
+    assert ia["entities"] == ["curve/u_nm"] and ia["n_steps"] == 4 and ia["blueprint"] is None
+    assert ib["entities"] == ["curve/P_nN"] and ib["n_steps"] == 2
     with pytest.raises(RuntimeError, match="closed"):
         a.step(5)
 

@@ -1,55 +1,186 @@
-"""Bad input everywhere (issue 5): every scenario rejects a bad flag with a message naming it and
-its allowed range, exits non-zero and leaves nothing in --out."""
+"""The scenarios' command lines (issues 5 and 10): every bad flag is rejected before any work, with a
+message naming it, rc 2, and nothing written; every flag has help with its default; the checks run
+without Warp (so they answer in the first second); Ctrl-C and SIGTERM end a run with one line.
+
+The bad flags run in-process (``main(argv)`` of each script); one subprocess case per script shows
+the same from the shell, with a ``warp`` that cannot be imported."""
+import importlib.util
+import json
+import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "scenarios"
+SCRIPTS = ("spatula_pulloff.py", "seta_pulloff.py", "bench_relaxation.py", "accuracy_vs_time.py",
+           "cantilever_demo.py", "pyelastica_reference.py")
+LAW = ROOT / "tests" / "data" / "spatula_pulloff_paper.json"
+
+
+def script(name):
+    """The scenario module ``name`` (imported once, as the shell would run it)."""
+    key = f"scenario_{name[:-3]}"
+    if key not in sys.modules:
+        spec = importlib.util.spec_from_file_location(key, SCENARIOS / name)
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[key] = mod
+        spec.loader.exec_module(mod)
+    return sys.modules[key]
+
+
+@pytest.fixture
+def spatula_dir(tmp_path):
+    """A folder holding a spatula result (the paper-mesh law of tests/data)."""
+    d = tmp_path / "spatula"
+    d.mkdir()
+    shutil.copy(LAW, d / "spatula_pulloff.json")
+    return d
+
 
 BAD = {
     "spatula_pulloff.py": [["--n-pad", "0"], ["--n-shaft", "-3"], ["--du", "-2"], ["--tol", "nan"],
                            ["--adhesion", "glue"], ["--solver", "euler"], ["--method", "leapfrog"],
-                           ["--accuracy", "perfect"], ["--tangent", "secant"], ["--quadrature", "simpson"], ["--device", "tpu"],
-                           ["--record", "x.txt"], ["--newton-first", "-1"]],
+                           ["--accuracy", "perfect"], ["--tangent", "secant"], ["--quadrature", "simpson"],
+                           ["--device", "tpu"], ["--record", "x.txt"], ["--newton-first", "-1"],
+                           ["--param", "n_pad"], ["--param", "stiffness=3"], ["--param", "E=-2"]],
     "seta_pulloff.py": [["--du", "0"], ["--u-max", "-1"], ["--n-per-branch", "0"], ["--tol", "inf"],
                         ["--spatula-n-pad", "2.5"], ["--solver", "euler"], ["--device", "cuda:x"],
-                        ["--spatula", "/nonexistent/spatula"], ["--record", "x.txt"], ["--newton-first", "2.5"]],
+                        ["--spatula", "/nonexistent/spatula"], ["--record", "x.txt"], ["--newton-first", "2.5"],
+                        ["--spatula-param", "glue=1"], ["--spatula-accuracy", "perfect"]],
     "bench_relaxation.py": [["--nodes", "336,0"], ["--batch", "0"], ["--methods", "kinetic,leapfrog"],
                             ["--tol", "-1e-8"], ["--max-solve-s", "0"], ["--device", "gpu"]],
     "accuracy_vs_time.py": [["--meshes", "75,-1"], ["--tols", "1e-3,0"], ["--tol-mesh", "0"], ["--du", "0"],
                             ["--methods", "newton"], ["--presets", "slow"], ["--families", "all"],
-                            ["--reference-mesh", "-5"], ["--device", "tpu"]],
+                            ["--reference-mesh", "-5"], ["--device", "tpu"], ["--reference-from", "/nonexistent.json"]],
     "cantilever_demo.py": [["--elements", "0"], ["--load", "-5"], ["--device", "tpu"]],
+    "pyelastica_reference.py": [["--elements", "0"], ["--load", "-1"], ["--tol", "0"], ["--max-wall-s", "nan"]],
 }
-CASES = [(script, flag) for script, flags in BAD.items() for flag in flags]
+CASES = [(s, flag) for s, flags in BAD.items() for flag in flags]
 
 
-@pytest.mark.parametrize("script, flag", CASES, ids=[f"{s}{' '.join(f)}" for s, f in CASES])
-def test_bad_flag_is_named_and_nothing_is_written(script, flag, tmp_path):
+def rejected(name, argv, capsys) -> str:
+    """Run ``main(argv)`` of ``name``; assert rc 2 and return the message."""
+    with pytest.raises(SystemExit) as exit_:
+        script(name).main(argv)
+    assert exit_.value.code == 2
+    return capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name, flag", CASES, ids=[f"{s}{' '.join(f)}" for s, f in CASES])
+def test_bad_flag_is_named_and_nothing_is_written(name, flag, tmp_path, capsys):
     out = tmp_path / "out"
-    res = subprocess.run([sys.executable, str(SCENARIOS / script), "--out", str(out), *flag],
-                         capture_output=True, text=True, timeout=300)
-    assert res.returncode != 0
-    assert flag[0] in res.stderr or flag[0].lstrip("-").replace("-", "_") in res.stderr, res.stderr[-2000:]
-    assert not out.exists() or not any(out.iterdir())
+    err = rejected(name, ["--out", str(out), *flag], capsys)
+    assert flag[0] in err, err
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []  # no staging folder either
 
 
-def test_a_killed_run_leaves_nothing_half_written(tmp_path):
-    """SIGTERM during the computation: the staging folder and the folders the run created go."""
-    import signal
-    import time
+def test_out_that_is_a_file_or_a_foreign_folder_is_refused(tmp_path, capsys):
+    f = tmp_path / "results.txt"
+    f.write_text("mine")
+    assert "is a file" in rejected("spatula_pulloff.py", ["--out", str(f)], capsys)
+    foreign = tmp_path / "photos"
+    foreign.mkdir()
+    (foreign / "cat.jpg").write_text("meow")
+    err = rejected("cantilever_demo.py", ["--out", str(foreign)], capsys)
+    assert "--out" in err and "holds no warpgecko results" in err
+    assert (foreign / "cat.jpg").read_text() == "meow" and f.read_text() == "mine"
 
+
+def test_record_without_rerun_is_refused_before_the_work(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "rerun", None)  # `import rerun` raises; find_spec refuses it
+    err = rejected("spatula_pulloff.py", ["--out", str(tmp_path / "o"), "--record", str(tmp_path / "o" / "r.rrd")],
+                   capsys)
+    assert "--record" in err and "pip install rerun-sdk==0.41.*" in err
+
+
+def test_spatula_folder_without_the_fitted_law_is_refused(tmp_path, capsys):
+    d = tmp_path / "sp"
+    d.mkdir()
+    data = json.loads(LAW.read_text())
+    del data["tip_law"]
+    (d / "spatula_pulloff.json").write_text(json.dumps(data))
+    err = rejected("seta_pulloff.py", ["--out", str(tmp_path / "o"), "--spatula", str(d)], capsys)
+    assert "--spatula" in err and "tip_law" in err
+    (d / "spatula_pulloff.json").write_text("{not json")
+    assert "--spatula" in rejected("seta_pulloff.py", ["--out", str(tmp_path / "o"), "--spatula", str(d)], capsys)
+
+
+def test_u_max_below_the_release_says_what_it_needs(spatula_dir, tmp_path, capsys):
+    u_C = json.loads(LAW.read_text())["tip_law"]["u_C_nm"]
+    err = rejected("seta_pulloff.py", ["--out", str(tmp_path / "o"), "--spatula", str(spatula_dir), "--u-max",
+                                       f"{0.9 * u_C}"], capsys)
+    assert "--u-max" in err and f"> {u_C:.1f} nm" in err
+
+
+def test_spatula_flags_conflict_with_a_stored_spatula(spatula_dir, tmp_path, capsys):
+    err = rejected("seta_pulloff.py", ["--out", str(tmp_path / "o"), "--spatula", str(spatula_dir),
+                                       "--spatula-param", "E=3"], capsys)
+    assert "--spatula-param" in err
+
+
+def test_every_flag_has_help_with_its_default():
+    for name in SCRIPTS:
+        ap = script(name).parser()
+        text = ap.format_help()
+        assert "usage:" in text and ap.description
+        for action in ap._actions:
+            if action.dest == "help":
+                continue
+            assert action.help and len(action.help) > 10, (name, action.dest)
+            has_value = action.nargs != 0
+            if has_value and not action.required:
+                assert "default" in ap._get_formatter()._get_help_string(action).lower(), (name, action.dest)
+
+
+def test_int_messages_read_an_int():
+    from warpgecko.io.cli import positive
+
+    with pytest.raises(Exception, match="must be an int > 0"):
+        positive(int, "--n-pad")("0")
+
+
+@pytest.mark.parametrize("name, flag", [(s, BAD[s][0]) for s in SCRIPTS])
+def test_from_the_shell_the_checks_need_no_warp(name, flag, tmp_path):
+    """One subprocess per script: --help works, and a bad flag is refused (rc 2, the flag named)
+    with a `warp` that cannot be imported, i.e. before Warp would load."""
+    fake = tmp_path / "fake"
+    fake.mkdir()
+    (fake / "warp.py").write_text("raise ImportError('warp must not be imported before the checks')\n")
+    env = {"PYTHONPATH": f"{fake}{':' + str(ROOT)}", "PATH": "/usr/bin:/bin"}
+    help_ = subprocess.run([sys.executable, str(SCENARIOS / name), "--help"], capture_output=True, text=True,
+                           timeout=60, env=env)
+    assert help_.returncode == 0 and "--out" in help_.stdout, help_.stderr
+    t0 = time.perf_counter()
+    res = subprocess.run([sys.executable, str(SCENARIOS / name), "--out", str(tmp_path / "out"), *flag],
+                         capture_output=True, text=True, timeout=60, env=env)
+    wall = time.perf_counter() - t0
+    assert res.returncode == 2 and flag[0] in res.stderr and "Traceback" not in res.stderr, res.stderr
+    assert not (tmp_path / "out").exists()
+    print(f"{name} {' '.join(flag)}: rejected in {wall:.2f} s")
+
+
+@pytest.mark.parametrize("sig, rc", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_an_interrupted_run_says_so_in_one_line_and_leaves_nothing(sig, rc, tmp_path):
     out = tmp_path / "a" / "b"
     proc = subprocess.Popen([sys.executable, str(SCENARIOS / "spatula_pulloff.py"), "--out", str(out), "--n-pad", "40",
                              "--n-shaft", "8", "--device", "cpu", "--quiet"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
-    while not (out.exists() and any(out.iterdir())) and time.time() < deadline and proc.poll() is None:
+    staging = lambda: list((tmp_path / "a").glob(".b.staging-*")) if (tmp_path / "a").exists() else []  # noqa: E731
+    while not staging() and time.time() < deadline and proc.poll() is None:
         time.sleep(0.2)
-    assert proc.poll() is None, "the run ended before it could be killed"
+    assert proc.poll() is None, "the run ended before it could be interrupted"
     time.sleep(1.0)
-    proc.send_signal(signal.SIGTERM)
-    assert proc.wait(timeout=60) != 0
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == rc, err
+    assert err.strip().splitlines()[-1] == "interrupted; nothing written" and "Traceback" not in err, err
     assert not (tmp_path / "a").exists()
+    # without --verbose: no Warp banner, CUDA-driver warning or module-load lines
+    assert "initialized" not in err and "CUDA" not in err and "Module " not in err, err

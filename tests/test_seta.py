@@ -4,9 +4,11 @@ import numpy as np
 import pytest
 
 from warpgecko import Newton, Relaxation
+from warpgecko.gecko.presets import seta_preset
 from warpgecko.gecko.seta import SetaParams
 from warpgecko.gecko.seta_pulloff import SetaConfig, SetaPulloff, build_seta_scene
 from warpgecko.gecko.tip_law import TipLaw
+from warpgecko.solvers.route import route_settings, solver_route
 from test_tip_law import DATA
 
 
@@ -34,9 +36,10 @@ def test_relaxation_and_newton_agree_before_the_first_release(law):
 
 
 def test_soft_seta_pull_through_many_releases_stays_finite(law):
+    """With the scenarios' route (relaxation through the jump-offs, then Newton)."""
     ss = build_seta_scene(SetaParams(H_sp=law_H(), n_per_branch=2).soft(), law, device="cpu")
-    relax = Relaxation(ss.scene, method="viscous", tol=1e-6)
-    res = SetaPulloff(ss, relax, SetaConfig(du=3000.0, u_max=40000.0), progress=False).run()
+    solver = solver_route(ss.scene, **route_settings(seta_preset(soft=True)))
+    res = SetaPulloff(ss, solver, SetaConfig(du=3000.0, u_max=40000.0), progress=False).run()
     pull = res.pull_rows()
     n_att = [r.n_attached for r in res.rows]
     assert all(np.isfinite(r.P) and np.isfinite(r.state.positions()).all() for r in res.rows)

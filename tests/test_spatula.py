@@ -87,7 +87,7 @@ def test_outputs_csv_png_and_tip_law(coarse_run):
     law = s["tip_law"]
     assert set(law["coef"]) == {"AB", "BC", "DE"} and law["degrees"] == {"AB": 4, "BC": 8, "DE": 8}
     assert law["u_C_nm"] == pytest.approx(s["states"]["C"]["u_nm"])
-    assert not list(out.glob(".staging-*"))
+    assert not list(out.parent.glob(".*staging-*"))
 
 
 def test_recording_has_the_load_step_timeline(coarse_run):
@@ -96,5 +96,15 @@ def test_recording_has_the_load_step_timeline(coarse_run):
 
     out, rrd, s = coarse_run
     info = read_recording(rrd)
-    assert {"spatula/centreline", "plots/P_nN", "plots/u_nm", "substrate"} <= set(info["entities"])
+    assert {"spatula/centreline", "curve/A-C", "curve/E-D", "curve/jump-off", "substrate"} <= set(info["entities"])
     assert info["steps_per_entity"]["spatula/centreline"] == s["n_rows"]
+    assert info["timelines"] == ["load_step", "u_pm"] and info["blueprint"]["timeline"] == "u_pm"
+
+
+def test_csv_and_json_define_P_max_alike(coarse_run):
+    out, _, s = coarse_run
+    rows = list(csv.DictReader(open(out / "spatula_pulloff.csv")))
+    assert {r["kind"] for r in rows} == {"equilibrium", "jump"}
+    assert all(r["kind"] == "jump" for r in rows if r["branch"] in ("jump-off", "jump-to-contact"))
+    pull = [float(r["P_nN"]) for r in rows if r["branch"] == "A-C"]
+    assert max(pull) == pytest.approx(s["P_max_nN"], rel=1e-12) and "'A-C'" in s["P_max_definition"]

@@ -27,6 +27,12 @@ _ITEM_OF = {"node": "node_X0", "edge": "edge_L0", "frame": "frame_q0", "hinge": 
 class Model:
     """Static arrays of ``copies`` rod networks on one device, in one precision.
 
+    ``networks``: one ``RodNetwork`` (repeated ``copies`` times) or a list of them, one per copy;
+    ``dtype``: 'float64' (default) or 'float32'; ``device``: None or 'auto' (a GPU if there is one),
+    'cpu', 'cuda' or 'cuda:N'. Items are numbered over the batch: copy c's nodes follow copy c-1's
+    (``n_nodes`` in all), and likewise edges, frames and hinges. ``state()`` and ``control()``
+    give a fresh ``State`` (the reference configuration) and ``Control`` (no load, no displacement).
+
     Attributes (host numpy copies in ``host``; device arrays as attributes of the same name):
     node_X0 (nm), edge_i/j/frame, edge_L0 (nm), edge_gamma0 (-), edge_Cs (nN), frame_q0,
     hinge_a/b, hinge_ell (nm), hinge_phi0 (rad), hinge_Cb (nN nm^2), and ``*_copy``.

@@ -22,6 +22,18 @@ from .validation import finite
 
 
 class RodNetwork:
+    """The builder of one rod network (one copy of a batch), on the host; ``Model`` uploads it.
+
+    ``add_node(X)``: a node at X (3,) nm. ``add_edge(i, j, section, material, d1=None)``: an edge
+    from node i to node j with its own frame (d3 along j - i, d1 towards the (3,) vector ``d1``).
+    ``add_hinge(edge_a, edge_b)``: bending and twisting between the frames of two edges that share
+    a node. ``add_boundary_frame(edge)``: a frame at the edge's end for a ``Clamp``.
+    ``add_polyline(points, sections, material, d1=None, start_node=None)``: nodes through points
+    (n, 3) nm, n - 1 edges (one ``Section`` or a list of n - 1) and the hinges between them. Every
+    method returns the new item's index in this network (0-based; nodes, edges, frames and hinges
+    are numbered separately; an edge's frame is ``frame_of(edge)``).
+    """
+
     def __init__(self):
         self._X: list[np.ndarray] = []
         self._edges: list[tuple[int, int, int]] = []

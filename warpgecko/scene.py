@@ -20,6 +20,15 @@ from .validation import positive
 
 
 class Scene:
+    """A model, the effects acting on it and the clamps holding it: what the solvers solve.
+
+    ``effects``: ``Effect`` instances built for ``model`` (``Elasticity``, loads, adhesion, tip
+    laws); ``constraints``: ``Clamp`` instances; ``force_scale`` (nN) and ``length_scale`` (nm) make
+    the residual dimensionless (module docstring), so a solver's ``tol`` means the same on any
+    scene. ``check_rigid_body``: refuse a scene whose clamps leave a component free to move as a
+    rigid body (the static problem would be singular).
+    """
+
     def __init__(self, model: Model, effects: list[Effect], constraints: list[Clamp], force_scale: float,
                  length_scale: float, check_rigid_body: bool = True):
         self.model = model

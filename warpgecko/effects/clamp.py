@@ -15,6 +15,12 @@ from ..kernels.constraints import constraints
 
 
 class Clamp:
+    """Prescribed positions of ``nodes`` and rotations of ``frames`` (indices into the model's
+    batch-wide numbering, any shape, flattened). With ``moves`` the clamped positions are X_ref + u
+    with u the control's per-copy displacement (nm, ``Control.set_displacement``); else X_ref.
+    ``reaction(state, f, tau)`` gives the force (n_copies, 3) nN and moment (n_copies, 3) aJ it
+    applies at equilibrium."""
+
     def __init__(self, model, nodes=(), frames=(), moves: bool = True):
         self.model = model
         self.nodes = np.unique(np.asarray(nodes, dtype=np.int64).ravel())

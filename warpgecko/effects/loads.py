@@ -15,6 +15,7 @@ class _Scaled(Effect):
 
     constant = True
     target = "node"
+    unit = "nN"
 
     def __init__(self, model, items, values):
         super().__init__(model)
@@ -22,7 +23,12 @@ class _Scaled(Effect):
         idx = np.atleast_1d(np.asarray(items, dtype=np.int64))
         if idx.size == 0 or idx.min() < 0 or idx.max() >= n_items:
             raise ValueError(f"{type(self).__name__} {self.target}s must lie in 0..{n_items - 1}; got {items!r}")
-        vals = np.broadcast_to(finite(f"{type(self).__name__} value", values), (idx.size, 3))
+        name = type(self).__name__
+        vals = finite(f"{name} value", values)
+        if vals.shape not in ((3,), (idx.size, 3)):
+            raise ValueError(f"{name} value must be one vector of shape (3,) or one per {self.target}, shape "
+                             f"({idx.size}, 3), in {self.unit}; got shape {vals.shape}")
+        vals = np.broadcast_to(vals, (idx.size, 3))
         t, dev = model.types, model.device
         self.items = wp.array(idx.astype(np.int32), dtype=wp.int32, device=dev)
         self.values = wp.array(vals.astype(t.np), dtype=t.vec3, device=dev)
@@ -35,15 +41,20 @@ class _Scaled(Effect):
 
 
 class PointLoad(_Scaled):
-    """Dead forces (nN) on nodes, times the control's per-copy load factor."""
+    """Dead forces (nN) on ``items`` (node indices of the model, n of them), times the control's
+    per-copy load factor: ``values`` one force of shape (3,) for every node, or one per node (n, 3).
+    A value of another shape is refused by name."""
 
     target = "node"
+    unit = "nN"
 
 
 class PointMoment(_Scaled):
-    """Dead moments (aJ, spatial components) on frames, times the control's per-copy load factor."""
+    """Dead moments (aJ, spatial components) on ``items`` (frame indices), times the control's
+    per-copy load factor: ``values`` of shape (3,) or (n, 3), as for ``PointLoad``."""
 
     target = "frame"
+    unit = "aJ"
 
 
 class ViscousDrag(Effect):

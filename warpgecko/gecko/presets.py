@@ -12,16 +12,32 @@ from __future__ import annotations
 
 from ..validation import choice
 
-# every preset solves by the Newton route: Newton first (25 iterations, exact tangent), else a step
-# relaxed (viscous) to 1e-4 and Newton, relaxation to tol where Newton fails
-_ROUTE = {"tol": 1e-6, "du": 2.0, "method": "viscous", "solver": "newton", "tangent": "exact", "newton_first": 25}
+# every preset solves by the Newton route (``warpgecko.solvers.route``): Newton first (25
+# iterations, exact tangent), else a step relaxed (viscous) to 1e-4 and Newton, relaxation to tol
+# where Newton fails
+_ROUTE = {"solver": "newton", "method": "viscous", "tol": 1e-6, "tangent": "exact", "newton_first": 25,
+          "max_newton_iter": 100}
 SPATULA = {
-    "fast": {"n_pad": 150, "n_shaft": 35, **_ROUTE},
-    "default": {"n_pad": 300, "n_shaft": 35, **_ROUTE},
-    "reference": {"n_pad": 600, "n_shaft": 70, **_ROUTE},
+    "fast": {"n_pad": 150, "n_shaft": 35, "du": 2.0, **_ROUTE},
+    "default": {"n_pad": 300, "n_shaft": 35, "du": 2.0, **_ROUTE},
+    "reference": {"n_pad": 600, "n_shaft": 70, "du": 2.0, **_ROUTE},
+}
+
+# the seta: the same route without Newton first (on the soft seta it found other release cascades
+# than relaxation, docs/benchmarks.md); displacement step du and end u_max in nm
+_SETA_ROUTE = dict(_ROUTE, newton_first=0)
+SETA = {
+    "stiff": {"soft": False, "du": 20.0, "u_max": 10000.0, **_SETA_ROUTE},
+    "soft": {"soft": True, "du": 100.0, "u_max": 60000.0, **_SETA_ROUTE},
 }
 
 
 def spatula_preset(accuracy: str) -> dict:
-    """Settings of ``accuracy`` in ('fast', 'default', 'reference')."""
+    """Settings of ``accuracy`` in ('fast', 'default', 'reference'): mesh (``n_pad``, ``n_shaft``),
+    step ``du`` (nm) and the route (``warpgecko.solvers.route.solver_route``)."""
     return dict(SPATULA[choice("accuracy", accuracy, tuple(SPATULA))])
+
+
+def seta_preset(soft: bool = False) -> dict:
+    """Settings of the stiff or the ``soft`` seta: step ``du`` and end ``u_max`` (nm) and the route."""
+    return dict(SETA["soft" if soft else "stiff"])

@@ -15,11 +15,11 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from ..effects.clamp import Clamp
 from ..effects.elasticity import Elasticity
 from ..effects.tip_law import TipLawEffect
+from ..progress import Progress
 from ..scene import Scene
 from .seta import Seta, SetaParams, build_seta
 from ..solvers.result import NotConverged
@@ -118,18 +118,23 @@ class SetaPulloff:
         t0 = time.perf_counter()
         state = self.ss.scene.state() if state is None else state
         rows: list[SetaRow] = []
-        bar = tqdm(desc="seta pull-off", unit="step", disable=not self.progress,
-                   total=int(np.ceil(self.cfg.u_max / self.cfg.du)) + 1)
+        # the bar's plan: the steps to u_max, cut to the steps after the release once it comes
+        bar = Progress("seta pull-off", {"pull": int(np.ceil(self.cfg.u_max / self.cfg.du)) + 1},
+                       enabled=self.progress, unit="step")
+        bar.start("pull")
         u, after = 0.0, 0
         try:
             state = self.step(u, state, rows)
+            bar.tick()
             while u < self.cfg.u_max and after <= self.cfg.steps_after_release:
                 u += self.cfg.du
                 state = self.step(u, state, rows)
                 last = rows[-1]
+                if last.n_attached == 0 and after == 0:
+                    bar.start("pull", bar.done["pull"] + 1 + self.cfg.steps_after_release)
                 after += last.n_attached == 0
-                bar.update(1)
-                bar.set_postfix_str(f"u={u / 1000:7.3f} um P={last.P / 1000:7.4f} uN attached={last.n_attached}")
+                bar.tick(f"u={u / 1000:7.3f} µm P={last.P / 1000:7.4f} µN attached={last.n_attached}")
+            bar.finish()
         finally:
             bar.close()
         if rows[-1].n_attached:
@@ -168,5 +173,9 @@ def summary(result: SetaResult, ss: SetaScene, law: TipLaw) -> dict:
 
 
 def csv_rows(result: SetaResult) -> list[dict]:
+    """One row per solve. ``kind``: 'equilibrium' (the step's equilibrium, a point of the curve) or
+    'cascade' (an equilibrium with the tips' branches held, after which more tips switched: a state
+    inside a release cascade, not a point of the pull-off curve)."""
     return [{"u_um": r.u * 1e-3, "P_uN": r.P * 1e-3, "n_attached": r.n_attached, "branch": r.branch,
+             "kind": "equilibrium" if r.branch == "pull" else "cascade",
              "switched": r.switched, "iterations": r.iterations, "residual": r.residual} for r in result.rows]

@@ -28,9 +28,9 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from .. import so3
+from ..progress import Progress
 from ..solvers.result import NotConverged
 from ..validation import positive
 
@@ -101,7 +101,8 @@ class Pulloff:
         self.cfg = config or PulloffConfig()
         self.ctl = spatula.model.control()
         self.progress = progress
-        self._bar = None
+        self._bar = None  # the Progress of a run
+        self._phase_z = {}  # clamp displacement of the first solve of each phase of the bar, nm
 
     # ------------------------------------------------------------------ one equilibrium
     def measure(self, state):
@@ -127,10 +128,35 @@ class Pulloff:
         P, adhered, front, gap = self.measure(res.state)
         attraction = float(self.sp.adhesion.params.attraction.numpy()[0])
         if self._bar is not None:
-            self._bar.update(1)
-            self._bar.set_postfix_str(f"{branch} z={z:8.2f} nm P={P:7.3f} nN it={res.iterations}")
+            self._tick(branch, z, f"{branch} z={z:8.2f} nm P={P:7.3f} nN it={res.iterations}")
         return Row(z, P, branch, res.state, adhered, front, gap, res.iterations, res.max_residual, res.method,
                    attraction)
+
+    # ------------------------------------------------------------------ progress bar
+    def _plan(self, z: float) -> dict[str, int]:
+        """Planned solves of the bar's phases (an estimate, corrected as each phase ends), ``z`` the
+        clamp displacement (nm) where the current phase starts: the approach down to its floor
+        (``run``), the push to A (exact), the pull from A until the clamp stands higher than the
+        straight spatula on its tip (L_sp + h + release_gap above the substrate: beyond that no part
+        of the pad reaches it), and the push back over the pull's travel to B."""
+        cfg, p, z0 = self.cfg, self.sp.params, self._phase_z
+        top = p.L_sp + p.h + cfg.release_gap - self.sp.clamp_height0  # clamp displacement of the bound
+        z_A = z0.get("pull A-E", z0.get("push B-A", z) + cfg.u_push)
+        z_B = z0["push B-A"] + cfg.du if "push B-A" in z0 else z
+        z_E = z0.get("push back E-B", top)
+        steps = lambda travel, du: int(np.ceil(max(travel, 0.0) / du)) + 1  # noqa: E731
+        return {"approach": steps(self.sp.clamp_height0 - 0.05 * p.L_sp, cfg.du_approach),
+                "push B-A": steps(-cfg.u_push, cfg.du), "pull A-E": steps(top - z_A, cfg.du),
+                "push back E-B": steps(z_E - z_B, cfg.du) if cfg.push_back else 0}
+
+    def _tick(self, branch: str, z: float, info: str) -> None:
+        phase = _PHASE.get(branch, self._bar.phase or "approach")
+        if phase != self._bar.phase:
+            self._phase_z.setdefault(phase, z)
+            plan = self._plan(z)
+            later = self._bar.order[self._bar.order.index(phase) + 1:]
+            self._bar.start(phase, plan[phase], {k: plan[k] for k in later})
+        self._bar.tick(info)
 
     def _moved(self, a: Row, b: Row) -> float:
         return float(np.abs(b.state.positions() - a.state.positions()).max())
@@ -219,7 +245,8 @@ class Pulloff:
     def run(self, state=None) -> PulloffResult:
         t0 = time.perf_counter()
         cfg, p = self.cfg, self.sp.params
-        self._bar = tqdm(desc="spatula pull-off", unit="step", disable=not self.progress, leave=True)
+        self._phase_z = {}
+        self._bar = Progress("spatula pull-off", self._plan(0.0), enabled=self.progress)
         try:
             state = self.sp.model.state() if state is None else state
             rows = [self.solve(0.0, state, "approach")]
@@ -262,6 +289,7 @@ class Pulloff:
                 if d is not None:
                     labels["D"] = base + d - 1
             labels["B"] = next(i for i, r in enumerate(out) if r.branch == "B")
+            self._bar.finish()
         finally:
             self._bar.close()
             self._bar = None
@@ -300,6 +328,11 @@ class Pulloff:
                 return c
             a, b = (a, c) if np.sign(c.P) != np.sign(a.P) else (b, c)
         return None
+
+
+#: the phase of the progress bar that a solve on each branch belongs to
+_PHASE = {"approach": "approach", "B": "approach", "B-A": "push B-A", "A-C": "pull A-E", "C-E": "pull A-E",
+          "E-D": "push back E-B", "D-B": "push back E-B"}
 
 
 def _relabel(row: Row, branch: str) -> Row:
@@ -341,8 +374,11 @@ def summary(result: PulloffResult, spatula) -> dict:
 
 
 def csv_rows(result: PulloffResult) -> list[dict]:
-    """One row per recorded equilibrium (or jump marker): what it is, where, and how it was solved."""
-    return [{"u_nm": result.u(r), "P_nN": r.P, "branch": r.branch, "clamp_height_nm": result.H_sp + result.u(r),
+    """One row per recorded equilibrium (or jump marker): what it is, where, and how it was solved.
+    ``kind``: 'equilibrium', or 'jump' for the marker row of a jump (a copy of the last stable state
+    before it, not a new equilibrium)."""
+    return [{"u_nm": result.u(r), "P_nN": r.P, "branch": r.branch,
+             "kind": "jump" if r.solver == "jump" else "equilibrium", "clamp_height_nm": result.H_sp + result.u(r),
              "adhered_nm": r.adhered, "front_S_nm": r.front, "min_gap_nm": r.min_gap, "iterations": r.iterations,
              "residual": r.residual, "solver": r.solver} for r in result.rows]
 

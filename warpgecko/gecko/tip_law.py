@@ -132,3 +132,11 @@ class TipLaw:
         with open(path) as fh:
             d = json.load(fh)
         return TipLaw.from_dict(d["tip_law"] if "tip_law" in d else d)
+
+
+def release_bound(law: TipLaw) -> float:
+    """The least clamp displacement (nm) at which a structure pulled from above, such as the seta,
+    can have let go of every tip that carries ``law``: a tip releases only once pulled past the
+    law's jump-off u_C, and the clamp has moved at least as far as any tip it pulls (the
+    structure's own stretch comes on top)."""
+    return float(law.u_C)

@@ -1,14 +1,21 @@
 """Timeline recordings of load-displacement runs to Rerun ``.rrd`` files (optional).
 
 A :class:`Recorder` writes one ``.rrd`` file through its own ``rerun.RecordingStream`` (never the
-global one, never a viewer), so several recordings can be open at once. Every recorded load step is one
-tick of the sequence timeline ``load_step``; geometry is logged in nm, forces in nN, tractions in GPa.
-Open the file afterwards with ``rerun path/to/file.rrd``.
+global one, never a viewer), so several recordings can be open at once. Every recorded row is one
+tick of two sequence timelines: ``load_step`` (the row's index) and the clamp displacement u in
+integer units (``u_pm`` for the spatula, picometres; ``u_nm`` for the seta), so that a time-series
+view on the u timeline plots the load-displacement curve against u. Geometry is logged in nm,
+tractions in GPa, forces in nN (spatula) or uN (seta) as the entity names say. The scenario
+recordings carry a saved blueprint (``spatula_blueprint``, ``seta_blueprint``: the 3D view beside
+the curve, and the seta's attached-tips count), shown when the file is opened:
+``rerun path/to/file.rrd``; on a machine without a display ``rerun --serve-web path/to/file.rrd``
+serves the viewer to a browser, and ``rerun rrd stats path/to/file.rrd`` summarises the file.
 
 Rerun is an optional dependency: importing this module does not import ``rerun``; it is imported only
 when a :class:`Recorder` is created or :func:`read_recording` is called, and a clear ``RuntimeError``
 is raised if it is missing. Written against rerun-sdk 0.41 (``rerun.RecordingStream``,
-``RecordingStream.save``/``set_time``/``log``, ``rerun.chunk.RrdReader`` for reading back).
+``RecordingStream.save(default_blueprint=)``/``set_time``/``log``, ``rerun.blueprint``,
+``rerun.chunk.RrdReader`` for reading back).
 """
 from __future__ import annotations
 
@@ -17,6 +24,9 @@ from pathlib import Path
 import numpy as np
 
 TIMELINE = "load_step"
+#: the u timelines: (name, its unit in nm)
+U_SPATULA = ("u_pm", 1e-3)
+U_SETA = ("u_nm", 1.0)
 RERUN_REQUIREMENT = "rerun-sdk==0.41.*"
 
 #: colours (RGB, uint8) used by the scenario helpers
@@ -106,18 +116,24 @@ class Recorder:
     ----------
     path : the ``.rrd`` file to write (parent directories are created; an existing file is overwritten).
     application_id : Rerun application id shown in the viewer.
+    u_timeline : (name, unit in nm) of the displacement timeline that :meth:`step` sets when given u.
+    blueprint : a function ``rerun.blueprint -> Blueprint`` (e.g. :func:`seta_blueprint`), saved in
+        the file as its default layout; None: the viewer's heuristics.
     """
 
-    def __init__(self, path, application_id: str = "warpgecko"):
+    def __init__(self, path, application_id: str = "warpgecko", u_timeline=U_SPATULA, blueprint=None):
         rr = _import_rerun()
         import uuid
+
+        import rerun.blueprint as rrb
 
         self._rr = rr
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.u_timeline, self.u_unit = u_timeline[0], float(u_timeline[1])
         # an explicit stream (not the global one); a fresh recording id so recordings never merge
         self._rec = rr.RecordingStream(application_id=application_id, recording_id=uuid.uuid4())
-        self._rec.save(str(self.path))
+        self._rec.save(str(self.path), default_blueprint=None if blueprint is None else blueprint(rrb))
         self._closed = False
         self.k = None
         # z is "up" (the substrate is the plane z = 0; setae are pulled along +z)
@@ -140,11 +156,14 @@ class Recorder:
             raise RuntimeError(f"recording {self.path} is closed")
 
     # -- timeline --------------------------------------------------------------------------------
-    def step(self, k: int) -> None:
-        """Set the ``load_step`` sequence timeline to ``k``; later logs belong to that load step."""
+    def step(self, k: int, u_nm: float | None = None) -> None:
+        """Set the ``load_step`` sequence timeline to ``k`` and, given ``u_nm``, the u timeline to
+        u in its unit (rounded to an integer); later logs belong to that load step."""
         self._check_open()
         self.k = int(k)
         self._rec.set_time(TIMELINE, sequence=self.k)
+        if u_nm is not None:
+            self._rec.set_time(self.u_timeline, sequence=int(round(float(u_nm) / self.u_unit)))
 
     # -- static scene ----------------------------------------------------------------------------
     def substrate(self, x_range, y_range, z: float = 0.0, thickness: float | None = None,
@@ -174,9 +193,17 @@ class Recorder:
 
     # -- per-step data ---------------------------------------------------------------------------
     def scalar(self, name: str, value) -> None:
-        """Log one scalar at the current load step (e.g. ``'plots/P_nN'``, ``'plots/u_nm'``)."""
+        """Log one scalar at the current load step (e.g. ``'curve/P_uN/equilibrium'``)."""
         self._check_open()
         self._rec.log(name, self._rr.Scalars(float(value)))
+
+    def series(self, name: str, label: str, color, points: bool = False) -> None:
+        """Name and colour the scalar series ``name`` (static): a line, or markers if ``points``."""
+        self._check_open()
+        rr = self._rr
+        style = rr.SeriesPoints(names=label, colors=_rgb(color, 1)) if points else \
+            rr.SeriesLines(names=label, colors=_rgb(color, 1))
+        self._rec.log(name, style, static=True)
 
     def polyline(self, name: str, points, values=None, cmap_range=None, color=NEUTRAL_BLUE,
                  radius: float | None = None) -> None:
@@ -231,36 +258,67 @@ class Recorder:
 
 # -- scenario helpers ----------------------------------------------------------------------------
 
-def _log_load(rec: Recorder, u_nm, P_nN) -> None:
-    rec.scalar("plots/P_nN", P_nN)
-    rec.scalar("plots/u_nm", u_nm)
+#: the spatula's branches: entity name (under ``curve/``), legend label, colour (as in the figure)
+SPATULA_BRANCHES = {
+    "approach": ("approach", (150, 150, 150)),
+    "B-A": ("push B to A", (31, 119, 180)),
+    "A-C": ("pull A to C", (214, 39, 40)),
+    "C-E": ("after jump-off", (255, 127, 14)),
+    "E-D": ("push back E to D", (44, 160, 44)),
+    "D-B": ("after jump-to-contact", (148, 103, 189)),
+    "jump-off": ("jump-off C", (90, 90, 90)),
+    "jump-to-contact": ("jump-to-contact D", (90, 90, 90)),
+}
 
 
-def log_spatula_step(rec: Recorder, k: int, u_nm: float, P_nN: float, centreline, segment_traction,
+def spatula_blueprint(rrb):
+    """The spatula's layout: the centreline (3D) beside P against u, on the ``u_pm`` timeline."""
+    return rrb.Blueprint(
+        rrb.Horizontal(rrb.Spatial3DView(origin="/", contents=["+ /spatula/**", "+ /substrate"], name="spatula"),
+                       rrb.TimeSeriesView(origin="/curve", name="P (nN) against u (pm): one series per branch"),
+                       column_shares=[1, 1]),
+        rrb.TimePanel(timeline=U_SPATULA[0]), collapse_panels=False)
+
+
+def seta_blueprint(rrb):
+    """The seta's layout: the seta (3D), P against u and the attached tips, side by side, on the
+    ``u_nm`` timeline."""
+    return rrb.Blueprint(
+        rrb.Horizontal(rrb.Spatial3DView(origin="/", contents=["+ /seta/**", "+ /substrate"], name="seta"),
+                       rrb.TimeSeriesView(origin="/curve", name="P (uN) against u (nm)"),
+                       rrb.TimeSeriesView(origin="/tips", name="attached tips against u (nm)"),
+                       column_shares=[2, 2, 1]),
+        rrb.TimePanel(timeline=U_SETA[0]), collapse_panels=False)
+
+
+def log_spatula_step(rec: Recorder, k: int, u_nm: float, P_nN: float, branch: str, centreline, segment_traction,
                      traction_range=None, radius: float | None = None) -> None:
-    """Log one load step of a spatula peel.
+    """Log one row of a spatula pull-off.
 
-    ``u_nm``: clamp displacement (nm); ``P_nN``: clamp force (nN); ``centreline`` (n, 3) nm;
-    ``segment_traction`` (n-1,) GPa, negative = attractive (blue), positive = repulsive (red), coloured
-    over ``traction_range`` (GPa, ``(lo, hi)``; keep it fixed over the run so colours are comparable).
-    Entities: ``spatula/centreline``, ``plots/P_nN``, ``plots/u_nm``.
+    ``u_nm``: clamp displacement (nm); ``P_nN``: clamp force (nN); ``branch``: the row's branch
+    (``SPATULA_BRANCHES``; P goes to ``curve/<branch>``, one series per branch); ``centreline``
+    (n, 3) nm; ``segment_traction`` (n-1,) GPa, negative = attractive (blue), positive = repulsive
+    (red), coloured over ``traction_range`` (GPa, ``(lo, hi)``; keep it fixed over the run so
+    colours are comparable). Entities: ``spatula/centreline``, ``curve/<branch>``.
     """
-    rec.step(k)
-    _log_load(rec, u_nm, P_nN)
+    rec.step(k, u_nm)
+    rec.scalar(f"curve/{branch}", P_nN)
     rec.polyline("spatula/centreline", centreline, values=segment_traction, cmap_range=traction_range,
                  radius=radius)
 
 
-def log_seta_step(rec: Recorder, k: int, u_nm: float, P_nN: float, n_attached: int, branch_strips,
-                  branch_released, tips, tip_attached, radius: float | None = None,
+def log_seta_step(rec: Recorder, k: int, u_nm: float, P_nN: float, n_attached: int, equilibrium: bool,
+                  branch_strips, branch_released, tips, tip_attached, radius: float | None = None,
                   tip_radius: float | None = None) -> None:
-    """Log one load step of a seta pull-off.
+    """Log one row of a seta pull-off.
 
-    ``branch_strips``: list of (m_i, 3) arrays (nm), one per branch; ``branch_released``: bool per
-    branch. Attached branches go to ``seta/attached`` (neutral blue), released ones to
-    ``seta/released`` (red); both are logged every step (possibly empty) so the view never shows a
-    stale set. ``tips`` (n_tips, 3) nm with bool ``tip_attached`` go to ``seta/tips`` (green attached,
-    red released). Scalars: ``plots/P_nN`` (nN), ``plots/u_nm`` (nm), ``plots/n_attached``.
+    ``P_nN`` goes to ``curve/P_uN/equilibrium`` or, for a cascade state (``equilibrium`` False:
+    the equilibrium before more tips switched), to ``curve/P_uN/cascade``, in uN; ``n_attached``
+    to ``tips/attached``. ``branch_strips``: list of (m_i, 3) arrays (nm), one per branch;
+    ``branch_released``: bool per branch. Attached branches go to ``seta/attached`` (neutral blue),
+    released ones to ``seta/released`` (red); both are logged every step (possibly empty) so the
+    view never shows a stale set. ``tips`` (n_tips, 3) nm with bool ``tip_attached`` go to
+    ``seta/tips`` (green attached, red released).
     """
     released = np.asarray(branch_released, dtype=bool).reshape(-1)
     if released.shape[0] != len(branch_strips):
@@ -270,13 +328,55 @@ def log_seta_step(rec: Recorder, k: int, u_nm: float, P_nN: float, n_attached: i
     if attached.shape[0] != tips.shape[0]:
         raise ValueError(f"tip_attached has {attached.shape[0]} entries for {tips.shape[0]} tips")
 
-    rec.step(k)
-    _log_load(rec, u_nm, P_nN)
-    rec.scalar("plots/n_attached", n_attached)
+    rec.step(k, u_nm)
+    rec.scalar(f"curve/P_uN/{'equilibrium' if equilibrium else 'cascade'}", P_nN * 1e-3)
+    rec.scalar("tips/attached", n_attached)
     rec.strips("seta/attached", [b for b, r in zip(branch_strips, released) if not r], NEUTRAL_BLUE, radius)
     rec.strips("seta/released", [b for b, r in zip(branch_strips, released) if r], RED, radius)
     colors = np.where(attached[:, None], np.array(GREEN, np.uint8), np.array(RED, np.uint8))
     rec.points("seta/tips", tips, colors, tip_radius)
+
+
+def record_spatula(path, result, spatula) -> None:
+    """The replay of a spatula pull-off (``spatula_pulloff.PulloffResult``): one row per recorded
+    equilibrium or jump, the centreline coloured by the pad's traction, P per branch against u."""
+    from ..gecko.spatula_pulloff import STABLE
+
+    n = len(spatula.S)
+    with Recorder(path, application_id="warpgecko-spatula", u_timeline=U_SPATULA, blueprint=spatula_blueprint) as rec:
+        for branch, (label, color) in SPATULA_BRANCHES.items():
+            rec.series(f"curve/{branch}", label, color, points=branch not in STABLE)
+        xs = np.array([r.state.positions()[:n, 0] for r in result.rows])
+        rec.substrate((xs.min() - 100, xs.max() + 100), (-150.0, 150.0))
+        tractions = []
+        for r in result.rows:
+            _, T = spatula.adhesion.pad_state(r.state)
+            seg = np.zeros(n - 1)
+            seg[: T.shape[0]] = T.mean(axis=1)
+            tractions.append(seg)
+        T_lim = max(float(np.abs(t).max()) for t in tractions)
+        for k, (r, seg) in enumerate(zip(result.rows, tractions)):
+            branch = {"B": "B-A", "jump-to-contact (approach)": "approach"}.get(r.branch, r.branch)
+            log_spatula_step(rec, k, result.u(r), r.P, branch, r.state.positions()[:n], seg, (-T_lim, T_lim))
+
+
+def record_seta(path, result, ss) -> None:
+    """The replay of a seta pull-off (``seta_pulloff.SetaResult``): per row the seta's branches
+    (attached blue, released red) and tips, P (uN) against u, and the attached tips."""
+    from .plots import branch_polylines, released_branches
+
+    tips0 = ss.seta.tip_nodes[0]
+    with Recorder(path, application_id="warpgecko-seta", u_timeline=U_SETA, blueprint=seta_blueprint) as rec:
+        rec.series("curve/P_uN/equilibrium", "P at equilibrium (uN)", NEUTRAL_BLUE)
+        rec.series("curve/P_uN/cascade", "P before more tips let go (cascade state, uN)", RED, points=True)
+        rec.series("tips/attached", "attached tips", GREEN)
+        x0 = result.rows[0].state.positions()
+        rec.substrate((x0[:, 0].min() - 5e3, x0[:, 0].max() + 5e3), (x0[:, 1].min() - 5e3, x0[:, 1].max() + 5e3))
+        for k, r in enumerate(result.rows):
+            x = r.state.positions()
+            att = ss.tips.attached(r.state)
+            log_seta_step(rec, k, r.u, r.P, r.n_attached, r.branch == "pull", branch_polylines(ss.seta, x),
+                          released_branches(ss.seta, att), x[tips0], att)
 
 
 # -- reading back --------------------------------------------------------------------------------
@@ -286,10 +386,13 @@ def read_recording(path) -> dict:
 
     Returns a dict with
       ``'entities'``: sorted entity paths without the leading ``/`` (root and reserved ``__`` paths
-      left out), ``'static_entities'``: the subset logged as static, ``'steps'``: sorted distinct
-      ``load_step`` values over all entities, ``'n_steps'``: their number, ``'steps_per_entity'``:
-      entity -> number of distinct ``load_step`` values (only entities on that timeline),
-      ``'application_id'``.
+      left out), ``'static_entities'``: the subset logged as static (data or series styles),
+      ``'steps'``: sorted distinct ``load_step`` values over all entities, ``'n_steps'``: their
+      number, ``'steps_per_entity'``: entity -> number of distinct ``load_step`` values (only
+      entities on that timeline), ``'timelines'``: the sorted timeline names (``log_time`` left
+      out), ``'application_id'``, and ``'blueprint'``: None, or the saved layout as
+      ``{'views': [(kind, name, origin), ...], 'timeline': the time panel's timeline}``
+      (kind: Rerun's view class, e.g. '3D', 'TimeSeries').
     """
     _import_rerun()
     from rerun.chunk import RrdReader
@@ -298,13 +401,14 @@ def read_recording(path) -> dict:
     recordings = reader.recordings()
     if not recordings:
         raise ValueError(f"{path} holds no recording")
-    entities, static = set(), set()
+    entities, static, timelines = set(), set(), set()
     steps: dict[str, set[int]] = {}
     for chunk in reader.stream(store=recordings[0]):
         ent = chunk.entity_path.lstrip("/")
         if not ent or ent.startswith("__"):
             continue
         entities.add(ent)
+        timelines.update(t for t in chunk.timeline_names if t != "log_time")
         if chunk.is_static:
             static.add(ent)
             continue
@@ -318,5 +422,41 @@ def read_recording(path) -> dict:
         "steps": all_steps,
         "n_steps": len(all_steps),
         "steps_per_entity": {e: len(s) for e, s in sorted(steps.items())},
+        "timelines": sorted(timelines),
         "application_id": recordings[0].application_id,
+        "blueprint": _read_blueprint(reader),
     }
+
+
+def _read_blueprint(reader) -> dict | None:
+    stores = reader.blueprints()
+    if not stores:
+        return None
+    views: dict[str, dict] = {}
+    timeline = None
+    for chunk in reader.stream(store=stores[0]):
+        batch = chunk.to_record_batch()
+        for col in batch.schema.names:
+            if col.startswith("ViewBlueprint:"):
+                views.setdefault(chunk.entity_path, {})[col.split(":")[1]] = batch.column(col).to_pylist()[-1][0]
+            elif col == "TimePanelBlueprint:timeline":
+                timeline = batch.column(col).to_pylist()[-1][0]
+    return {"views": sorted((v.get("class_identifier"), v.get("display_name"), v.get("space_origin"))
+                            for v in views.values()), "timeline": timeline}
+
+
+def read_series(path, entity: str, timeline: str) -> tuple[np.ndarray, np.ndarray]:
+    """The scalar series ``entity`` of an ``.rrd`` against ``timeline``: (times, values), sorted by time."""
+    _import_rerun()
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(str(path))
+    t, v = [], []
+    for chunk in reader.stream(store=reader.recordings()[0]):
+        if chunk.entity_path.lstrip("/") != entity or chunk.is_static or timeline not in chunk.timeline_names:
+            continue
+        batch = chunk.to_record_batch()
+        t += batch.column(timeline).to_pylist()
+        v += [x[0] for x in batch.column("Scalars:scalars").to_pylist()]
+    order = np.argsort(t, kind="stable")
+    return np.asarray(t, dtype=np.int64)[order], np.asarray(v, dtype=np.float64)[order]

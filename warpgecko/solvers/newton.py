@@ -23,6 +23,11 @@ from .tangent import stiffness
 
 
 class Newton:
+    """Newton-Raphson on a ``Scene``'s static residual, float64: the reference solver (module
+    docstring). ``solve(state, control, max_iter=None)`` returns a ``SolveResult`` (``rates``: the
+    measured orders of convergence); ``protocol.follow`` steps a load with step cutting.
+    """
+
     def __init__(self, scene, tol: float | None = None, max_iter: int = 40, max_halvings: int = 20,
                  tangent: str = "effects"):
         """``tol``: residual measure to reach (default max(1e-10, 30 x the scene's round-off floor));

@@ -32,6 +32,16 @@ _BODY = 4  # iterations per loop body (one per reduction slot)
 
 
 class Relaxation:
+    """Dynamic relaxation of a ``Scene`` to its static equilibrium (module docstring).
+
+    ``method``: 'viscous' (default), 'kinetic' or 'fire'; ``tol``: the scene's dimensionless residual
+    to reach at every copy (relative to ``force_scale`` nN and ``force_scale * length_scale`` aJ;
+    at least twice the scene's round-off floor); ``max_iter``: iterations per solve; ``chunk``:
+    iterations between host checks. ``solve(state, control, max_iter=None)`` returns a
+    ``SolveResult`` whose ``state`` is an equilibrium only if ``converged`` (``require()`` raises
+    ``NotConverged`` otherwise).
+    """
+
     def __init__(self, scene, method: str = "viscous", tol: float = 1e-8, max_iter: int = 2_000_000,
                  chunk: int = 4000, mass_safety: float = 1.2, max_recoveries: int = 4,
                  fire_dt_max: float | None = None):

@@ -1,0 +1,33 @@
+"""The solver route of a load protocol, built in one place from its settings.
+
+``solver='relax'``: dynamic relaxation (``method``) to ``tol`` at every step. ``solver='newton'``:
+``RelaxThenNewton`` -- Newton first (``newton_first`` iterations from the step's predictor, 0: not
+tried), else relaxation to the loose tolerance 1e-4, then Newton (``tangent``, at most
+``max_newton_iter`` iterations) to its own tolerance, and relaxation to ``tol`` where Newton fails
+(jumps, first touches). Every scenario and study builds its solver here, from a settings dict such
+as the presets' (``warpgecko.gecko.presets``), so that the same settings give the same solver.
+"""
+from __future__ import annotations
+
+from ..validation import choice
+from .hybrid import RelaxThenNewton
+from .relaxation import Relaxation
+
+#: the settings of a route and what each one means (the keys ``solver_route`` takes)
+ROUTE_KEYS = ("solver", "method", "tol", "tangent", "newton_first", "max_newton_iter")
+
+
+def solver_route(scene, solver: str = "newton", method: str = "viscous", tol: float = 1e-6,
+                 tangent: str = "exact", newton_first: int = 0, max_newton_iter: int = 100):
+    """The solver for ``scene``: 'relax' (``Relaxation``) or 'newton' (``RelaxThenNewton``).
+    ``tol``: the relaxation's tolerance on the scene's dimensionless residual; ``tangent``:
+    'exact' or 'effects' (each effect's own, e.g. the paper's approximate adhesion tangent)."""
+    if choice("solver", solver, ("relax", "newton")) == "relax":
+        return Relaxation(scene, method=method, tol=tol)
+    return RelaxThenNewton.on(scene, method=method, tol=tol, tangent=tangent, max_newton_iter=max_newton_iter,
+                              newton_first=newton_first)
+
+
+def route_settings(settings: dict) -> dict:
+    """The route's own keys of a settings dict (a preset also holds its mesh and step)."""
+    return {k: settings[k] for k in ROUTE_KEYS if k in settings}
