@@ -13,7 +13,7 @@ from ..validation import choice
 from .hybrid import RelaxThenNewton
 from .relaxation import Relaxation
 
-#: the settings of a route and what each one means (the keys ``solver_route`` takes)
+#: the keys of a settings dict that ``solver_route`` takes
 ROUTE_KEYS = ("solver", "method", "tol", "tangent", "newton_first", "max_newton_iter")
 
 
