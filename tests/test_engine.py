@@ -139,7 +139,7 @@ def test_each_copy_maps_copy_local_indices_and_rejects_bad_ones():
         m.each_copy("node", [5])  # beyond the smaller copy
     with pytest.raises(ValueError, match="item must be"):
         m.each_copy("vertex", [0])
-    with pytest.raises(ValueError, match="PointLoad values"):
+    with pytest.raises(ValueError, match="PointLoad value must"):
         PointLoad(m, [4], [(0, 0, 1), (0, 0, 2), (0, 0, 3)])
     clamp = Clamp(m, nodes=[0], frames=[[4], [6]])
     assert clamp.nodes.tolist() == [0, 5] and clamp.frames.tolist() == [4, 11]

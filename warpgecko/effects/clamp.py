@@ -15,8 +15,12 @@ from ..kernels.constraints import constraints
 
 
 class Clamp:
-    """Clamp ``nodes`` and ``frames`` (copy-local indices, the same in every copy, or one row per
-    copy: see ``Model.each_copy``); ``self.nodes`` and ``self.frames`` hold the global ones."""
+    """Prescribed positions of ``nodes`` and rotations of ``frames``: copy-local indices, the same
+    in every copy, or one row per copy (``Model.each_copy``); ``self.nodes`` and ``self.frames``
+    hold the global ones. With ``moves`` the clamped positions are X_ref + u with u the control's
+    per-copy displacement (nm, ``Control.set_displacement``); else X_ref.
+    ``reaction(state, f, tau)`` gives the force (n_copies, 3) nN and moment (n_copies, 3) aJ it
+    applies at equilibrium."""
 
     def __init__(self, model, nodes=(), frames=(), moves: bool = True):
         self.model = model

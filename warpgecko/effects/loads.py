@@ -17,6 +17,7 @@ class _Scaled(Effect):
 
     constant = True
     target = "node"
+    unit = "nN"
 
     def __init__(self, model, items, values):
         super().__init__(model)
@@ -25,12 +26,12 @@ class _Scaled(Effect):
             raise ValueError(f"{type(self).__name__} needs at least one {self.target}")
         glob = model.each_copy(self.target, local)
         v = finite(f"{type(self).__name__} value", values)
-        try:
+        if v.shape in ((3,), (glob.shape[1], 3), glob.shape + (3,)):
             vals = np.broadcast_to(v, glob.shape + (3,)).reshape(-1, 3)
-        except ValueError:
-            raise ValueError(f"{type(self).__name__} values must be a vec3, one per {self.target} "
-                             f"({glob.shape[1]}, 3) or one per copy and {self.target} {glob.shape + (3,)}; "
-                             f"got shape {np.shape(values)}") from None
+        else:
+            raise ValueError(f"{type(self).__name__} value must be one vector of shape (3,), one per "
+                             f"{self.target}, shape ({glob.shape[1]}, 3), or one per copy and {self.target}, shape "
+                             f"{glob.shape + (3,)}, in {self.unit}; got shape {np.shape(values)}")
         idx = glob.ravel()
         t, dev = model.types, model.device
         self.items = wp.array(idx.astype(np.int32), dtype=wp.int32, device=dev)
@@ -44,15 +45,21 @@ class _Scaled(Effect):
 
 
 class PointLoad(_Scaled):
-    """Dead forces (nN) on nodes, times the control's per-copy load factor."""
+    """Dead forces (nN) on ``items`` (n copy-local node indices, ``Model.each_copy``), times the
+    control's per-copy load factor: ``values`` one force of shape (3,) for every node, one per node
+    (n, 3), or one per copy and node (n_copies, n, 3). A value of another shape is refused by name."""
 
     target = "node"
+    unit = "nN"
 
 
 class PointMoment(_Scaled):
-    """Dead moments (aJ, spatial components) on frames, times the control's per-copy load factor."""
+    """Dead moments (aJ, spatial components) on ``items`` (copy-local frame indices), times the
+    control's per-copy load factor: ``values`` of shape (3,), (n, 3) or (n_copies, n, 3), as for
+    ``PointLoad``."""
 
     target = "frame"
+    unit = "aJ"
 
 
 class ViscousDrag(Effect):
