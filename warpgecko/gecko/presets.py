@@ -1,12 +1,10 @@
-"""Named accuracy presets for the spatula pull-off: mesh, solver, relaxation tolerance and step.
+"""Named accuracy presets for the spatula pull-off (mesh, step and solver route) and the seta's
+settings (step, end, route).
 
-Chosen from the measurements of scenarios/accuracy_vs_time.py (README.md, docs/accuracy.md), on
-the 2-core CPU (2026-12-16): error in P_max against the 600-element Newton reference, wall time of
-the pull-off to release. ``fast``: 150 pad elements, 0.29 %, 33 s (the whole scenario 49 s).
-``default``: the paper's mesh (300 + 35), 0.021 %, 150 s. ``reference``: 600 + 70 elements, the
-reference itself, 413 s. All use the Newton route (``_ROUTE``); relaxation alone
-(``solver="relax"``) reaches the same equilibria about 11x slower on the CPU (paper mesh, whole
-scenario) and was not measured on a GPU, where it may be the faster route.
+The spatula presets were chosen from the accuracy study (``scenarios/accuracy_vs_time.py``: error
+in P_max against the 600 + 70 element Newton reference, wall time; its results and the times of
+each preset are in README.md and docs/accuracy.md): ``fast`` is the coarsest mesh within 1 % of
+the reference, ``default`` the paper's mesh (300 + 35), ``reference`` the reference itself.
 """
 from __future__ import annotations
 

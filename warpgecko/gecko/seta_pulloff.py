@@ -67,8 +67,8 @@ class SetaRow:
 class SetaConfig:
     du: float = 20.0  # nm
     u_max: float = 10000.0  # nm
-    # steps pulled after the last tip let go (P = 0 there): relaxing the free, floppy soft seta took
-    # minutes per step on the CPU (2026-12-15), so the curve ends at the release by default
+    # steps pulled after the last tip let go (P = 0 there): relaxing the free, floppy soft seta is
+    # slow (docs/benchmarks.md), so the curve ends at the release by default
     steps_after_release: int = 0
     max_cascade: int = 2000
 
