@@ -10,9 +10,20 @@ iteration ``slot`` writes slot, reads the two completed slots before it and clea
 whole iteration is one launch and needs no host synchronization. Decisions that need a completed
 reduction (a kinetic-energy peak, the damping coefficient) lag by one iteration.
 
-Residual: max over free nodes of |f|/F_s and over free frames of |tau|/(F_s L_s) (dimensionless),
-accumulated squared in the slots and compared with tol^2. A non-finite force propagates into the
-copy's kinetic energy or residual sums, which are checked once per iteration per copy.
+Convergence measures (``dof_measures``, the one definition the in-loop check, the host check on
+the returned state and Newton share, through ``residual_measures``): per free node or frame i with
+generalized force g_i (nN, aJ),
+
+    force measure         r_i = |g_i| / F_s                  (nodes),  |g_i| / (F_s L_s)  (frames)
+    displacement measure  e_i = |g_i| s_i / (k_i L_s),       k_i = m_i / c
+
+with k_i the DOF's Gershgorin stiffness (the largest absolute row sum of its three rows of the
+tangent, rotations measured as l theta: nN/nm for nodes, aJ/nm^2 x l^2 for frames), recovered from
+the fictitious mass m_i and the mass factor c = safety dt^2/4, and s_i = 1 for nodes, the frame's
+length l (nm) for frames: e_i is the displacement (nm, or rotation x l) that would balance g_i
+against the DOF's own stiffness, relative to L_s. Per copy the largest of each goes into the slots
+and is compared with (tol_force, tol_disp). A non-finite force propagates into the copy's sums,
+which are checked once per iteration per copy.
 Forces f, tau are consumed: after use each is reset to the state-independent part f_const.
 """
 
@@ -29,6 +40,7 @@ from .rotations import rotations
 def relaxation(dtype) -> SimpleNamespace:
     t = types(dtype)
     vec3, quat = t.vec3, t.quat
+    vec2 = wp.types.vector(2, dtype)
     spin = rotations(dtype).spin
     kernel = wp.kernel(enable_backward=False, module=module_name(__name__, dtype))
 
@@ -43,35 +55,63 @@ def relaxation(dtype) -> SimpleNamespace:
         frame_free: wp.array(dtype=wp.int32)
         frame_copy: wp.array(dtype=wp.int32)
         frame_mass: wp.array(dtype=dtype)
+        frame_length: wp.array(dtype=dtype)  # s_i of the rotations (nm)
+        mass_factor: wp.array(dtype=dtype)  # [c]: the masses are c x the Gershgorin stiffness
         inv_force_scale: dtype
         inv_moment_scale: dtype
+        inv_length_scale: dtype
 
     @wp.struct
     class Slots:
         ke: wp.array2d(dtype=dtype)  # kinetic energy per slot and copy
-        res: wp.array2d(dtype=dtype)  # residual measure per slot and copy
+        res: wp.array2d(dtype=dtype)  # force measure per slot and copy
+        disp: wp.array2d(dtype=dtype)  # displacement measure per slot and copy
         aux0: wp.array2d(dtype=dtype)  # method-specific sums (Rayleigh numerator, power P)
         aux1: wp.array2d(dtype=dtype)  # (Rayleigh denominator, |F|^2/m)
         aux2: wp.array2d(dtype=dtype)  # (unused, m|v|^2)
         flag: wp.array2d(dtype=wp.int32)  # kinetic reset happened in this slot
-        unconverged: wp.array(dtype=wp.int32)  # copies above tolerance, counted one iteration late
+        valid: wp.array2d(dtype=wp.int32)  # the copy's measures were taken in this slot
+        frozen: wp.array2d(dtype=wp.int32)  # [slot % 2, copy]: the copy stopped at a converged iterate
+        tol: wp.array(dtype=vec2)  # [(force tolerance, displacement tolerance)] of the in-loop check
+        unconverged: wp.array(dtype=wp.int32)  # copies still moving, per slot
         bad: wp.array(dtype=wp.int32)  # per copy: a non-finite force was met
         bad_any: wp.array(dtype=wp.int32)
 
     @wp.func
-    def clear_next(d: Dofs, s: Slots, tid: int, slot: int, tol: dtype):
+    def copy_status(s: Slots, slot: int, b: int):
+        """0: copy b moves on; 1: it stopped earlier; 2: the iterate measured in the previous slot
+        met both tolerances, so this iteration takes the copy back to it (kinetic, viscous) or keeps
+        it there (FIRE) and stops it."""
+        if s.frozen[(slot + 1) % 2, b] != 0:
+            return 1
+        prev = (slot + 3) % 4
+        t = s.tol[0]
+        if s.valid[prev, b] != 0 and s.res[prev, b] <= t[0] and s.disp[prev, b] <= t[1]:
+            return 2
+        return 0
+
+    @wp.func
+    def clear_next(d: Dofs, s: Slots, tid: int, slot: int):
+        """Per copy (thread tid < n_copies): clear the next slot, record whether the copy stops and
+        count the copies still moving; flag non-finite sums."""
         nxt = (slot + 1) % 4
         prev = (slot + 3) % 4
         if tid < d.n_copies:
             s.ke[nxt, tid] = dtype(0.0)
             s.res[nxt, tid] = dtype(0.0)
+            s.disp[nxt, tid] = dtype(0.0)
             s.aux0[nxt, tid] = dtype(0.0)
             s.aux1[nxt, tid] = dtype(0.0)
             s.aux2[nxt, tid] = dtype(0.0)
             s.flag[nxt, tid] = 0
-            if s.res[prev, tid] > tol * tol:
+            s.valid[nxt, tid] = 0
+            status = copy_status(s, slot, tid)
+            s.frozen[slot % 2, tid] = wp.where(status != 0, 1, 0)
+            if status == 0:
+                s.valid[slot, tid] = 1
                 wp.atomic_add(s.unconverged, slot, 1)
-            sums = s.ke[prev, tid] + s.res[prev, tid] + s.aux0[prev, tid] + s.aux1[prev, tid] + s.aux2[prev, tid]
+            sums = s.ke[prev, tid] + s.res[prev, tid] + s.disp[prev, tid] + s.aux0[prev, tid] + s.aux1[prev, tid] \
+                + s.aux2[prev, tid]
             if not wp.isfinite(sums):  # a non-finite force reaches the copy's sums
                 s.bad[tid] = 1
                 s.bad_any[0] = 1
@@ -79,19 +119,66 @@ def relaxation(dtype) -> SimpleNamespace:
             s.unconverged[nxt] = 0
 
     @wp.func
-    def measure(s: Slots, slot: int, b: int, g: vec3, inv_scale: dtype):
-        """Squared residual measure (|g|/scale)^2 into the copy's slot (compared with tol^2)."""
-        wp.atomic_max(s.res, slot, b, wp.dot(g, g) * (inv_scale * inv_scale))
+    def dof_measures(d: Dofs, tid: int, g: vec3):
+        """(force measure, displacement measure) of DOF ``tid`` (a node below n_nodes, else a frame)
+        under the generalized force g (module docstring)."""
+        a = wp.length(g)
+        if tid < d.n_nodes:
+            return a * d.inv_force_scale, a * d.mass_factor[0] / d.node_mass[tid] * d.inv_length_scale
+        k = tid - d.n_nodes
+        return a * d.inv_moment_scale, a * d.frame_length[k] * d.mass_factor[0] / d.frame_mass[k] * d.inv_length_scale
+
+    @wp.func
+    def measure(d: Dofs, s: Slots, slot: int, b: int, tid: int, g: vec3):
+        """Both convergence measures of DOF ``tid`` into the copy's slot."""
+        r, e = dof_measures(d, tid, g)
+        wp.atomic_max(s.res, slot, b, r)
+        wp.atomic_max(s.disp, slot, b, e)
 
     @kernel
-    def kinetic_step(d: Dofs, s: Slots, slot: int, tol: dtype, dt: dtype,
+    def residual_measures(d: Dofs, f: wp.array(dtype=vec3), tau: wp.array(dtype=vec3),
+                          force: wp.array(dtype=dtype), disp: wp.array(dtype=dtype)):
+        """Per copy the largest force and displacement measures over the free DOFs (``force``, ``disp``
+        zeroed by the caller); a non-finite force gives inf. The host's check of a state."""
+        tid = wp.tid()
+        g = vec3()
+        b = int(0)
+        free = int(0)
+        if tid < d.n_nodes:
+            g = f[tid]
+            b = d.node_copy[tid]
+            free = d.node_free[tid]
+        else:
+            g = tau[tid - d.n_nodes]
+            b = d.frame_copy[tid - d.n_nodes]
+            free = d.frame_free[tid - d.n_nodes]
+        if free != 0:
+            r, e = dof_measures(d, tid, g)
+            if not (wp.isfinite(r) and wp.isfinite(e)):
+                r = dtype(wp.inf)
+                e = dtype(wp.inf)
+            wp.atomic_max(force, b, r)
+            wp.atomic_max(disp, b, e)
+
+    @wp.func
+    def step_back(s: Slots, slot: int, b: int, x: vec3, v: vec3, dt: dtype):
+        """(copy status, position) of a node of copy b moving at v: the position taken back by the
+        last step where the copy stops now (status 2), else x."""
+        status = copy_status(s, slot, b)
+        if status == 2:
+            return status, x - v * dt
+        return status, x
+
+    @kernel
+    def kinetic_step(d: Dofs, s: Slots, slot: int, dt: dtype,
                      x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), f: wp.array(dtype=vec3),
                      f_const: wp.array(dtype=vec3), q: wp.array(dtype=quat), w: wp.array(dtype=vec3),
                      tau: wp.array(dtype=vec3), tau_const: wp.array(dtype=vec3)):
         """Central-difference step with kinetic damping: after a KE peak the motion restarts from rest
-        (half first step, as the central-difference start requires)."""
+        (half first step, as the central-difference start requires). A copy whose previous iterate
+        met the tolerances is taken back to it and stops (``copy_status``)."""
         tid = wp.tid()
-        clear_next(d, s, tid, slot, tol)
+        clear_next(d, s, tid, slot)
         prev = (slot + 3) % 4
         prev2 = (slot + 2) % 4
         if tid < d.n_nodes:
@@ -100,7 +187,12 @@ def relaxation(dtype) -> SimpleNamespace:
             f[i] = f_const[i]
             if d.node_free[i] != 0:
                 b = d.node_copy[i]
-                measure(s, slot, b, g, d.inv_force_scale)
+                status, xb = step_back(s, slot, b, x[i], v[i], dt)
+                if status != 0:
+                    x[i] = xb
+                    v[i] = vec3()
+                    return
+                measure(d, s, slot, b, i, g)
                 vi = v[i]
                 h = dt
                 if s.ke[prev, b] < s.ke[prev2, b] and s.flag[prev, b] == 0:
@@ -118,7 +210,13 @@ def relaxation(dtype) -> SimpleNamespace:
             tau[k] = tau_const[k]
             if d.frame_free[k] != 0:
                 b = d.frame_copy[k]
-                measure(s, slot, b, g, d.inv_moment_scale)
+                status = copy_status(s, slot, b)
+                if status != 0:
+                    if status == 2:
+                        q[k] = spin(q[k], w[k], -dt)
+                    w[k] = vec3()
+                    return
+                measure(d, s, slot, b, tid, g)
                 wk = w[k]
                 h = dt
                 if s.ke[prev, b] < s.ke[prev2, b] and s.flag[prev, b] == 0:
@@ -145,15 +243,16 @@ def relaxation(dtype) -> SimpleNamespace:
         return (dtype(2.0) - c) / (dtype(2.0) + c), dtype(2.0) * dt / (dtype(2.0) + c)
 
     @kernel
-    def viscous_step(d: Dofs, s: Slots, slot: int, tol: dtype, dt: dtype,
+    def viscous_step(d: Dofs, s: Slots, slot: int, dt: dtype,
                      x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), f: wp.array(dtype=vec3),
                      f_const: wp.array(dtype=vec3), f_prev: wp.array(dtype=vec3),
                      q: wp.array(dtype=quat), w: wp.array(dtype=vec3), tau: wp.array(dtype=vec3),
                      tau_const: wp.array(dtype=vec3), tau_prev: wp.array(dtype=vec3)):
         """Central-difference step with viscous damping tuned to the lowest mode (Rayleigh quotient
-        omega^2 = -dx.df / (dx.M dx) of the previous step)."""
+        omega^2 = -dx.df / (dx.M dx) of the previous step). A copy whose previous iterate met the
+        tolerances is taken back to it and stops (``copy_status``)."""
         tid = wp.tid()
-        clear_next(d, s, tid, slot, tol)
+        clear_next(d, s, tid, slot)
         prev = (slot + 3) % 4
         if tid < d.n_nodes:
             i = tid
@@ -161,7 +260,12 @@ def relaxation(dtype) -> SimpleNamespace:
             f[i] = f_const[i]
             if d.node_free[i] != 0:
                 b = d.node_copy[i]
-                measure(s, slot, b, g, d.inv_force_scale)
+                status, xb = step_back(s, slot, b, x[i], v[i], dt)
+                if status != 0:
+                    x[i] = xb
+                    v[i] = vec3()
+                    return
+                measure(d, s, slot, b, i, g)
                 m = d.node_mass[i]
                 vi = v[i]
                 wp.atomic_add(s.aux0, slot, b, -wp.dot(vi, g - f_prev[i]) / dt)
@@ -177,7 +281,13 @@ def relaxation(dtype) -> SimpleNamespace:
             tau[k] = tau_const[k]
             if d.frame_free[k] != 0:
                 b = d.frame_copy[k]
-                measure(s, slot, b, g, d.inv_moment_scale)
+                status = copy_status(s, slot, b)
+                if status != 0:
+                    if status == 2:
+                        q[k] = spin(q[k], w[k], -dt)
+                    w[k] = vec3()
+                    return
+                measure(d, s, slot, b, tid, g)
                 m = d.frame_mass[k]
                 wk = w[k]
                 wp.atomic_add(s.aux0, slot, b, -wp.dot(wk, g - tau_prev[k]) / dt)
@@ -204,27 +314,27 @@ def relaxation(dtype) -> SimpleNamespace:
         n_delay: int
 
     @kernel
-    def fire_reduce(d: Dofs, s: Slots, slot: int, tol: dtype,
+    def fire_reduce(d: Dofs, s: Slots, slot: int,
                     v: wp.array(dtype=vec3), f: wp.array(dtype=vec3),
                     w: wp.array(dtype=vec3), tau: wp.array(dtype=vec3)):
         """Per copy: P = F.v, |F|^2/m, m|v|^2 (mass-weighted norms) and the residual."""
         tid = wp.tid()
-        clear_next(d, s, tid, slot, tol)
+        clear_next(d, s, tid, slot)
         if tid < d.n_nodes:
-            if d.node_free[tid] != 0:
+            if d.node_free[tid] != 0 and copy_status(s, slot, d.node_copy[tid]) == 0:
                 b = d.node_copy[tid]
                 g = f[tid]
-                measure(s, slot, b, g, d.inv_force_scale)
+                measure(d, s, slot, b, tid, g)
                 m = d.node_mass[tid]
                 wp.atomic_add(s.aux0, slot, b, wp.dot(g, v[tid]))
                 wp.atomic_add(s.aux1, slot, b, wp.dot(g, g) / m)
                 wp.atomic_add(s.aux2, slot, b, m * wp.dot(v[tid], v[tid]))
         else:
             k = tid - d.n_nodes
-            if d.frame_free[k] != 0:
+            if d.frame_free[k] != 0 and copy_status(s, slot, d.frame_copy[k]) == 0:
                 b = d.frame_copy[k]
                 g = tau[k]
-                measure(s, slot, b, g, d.inv_moment_scale)
+                measure(d, s, slot, b, tid, g)
                 m = d.frame_mass[k]
                 wp.atomic_add(s.aux0, slot, b, wp.dot(g, w[k]))
                 wp.atomic_add(s.aux1, slot, b, wp.dot(g, g) / m)
@@ -262,16 +372,26 @@ def relaxation(dtype) -> SimpleNamespace:
             mix = fs.alpha[b] * wp.sqrt(wp.max(vn2, dtype(0.0)) / F2)
         fs.mix[b] = mix
 
+    @wp.func
+    def fire_moves(s: Slots, slot: int, b: int) -> bool:
+        """FIRE measures and moves in separate launches: copy b moves unless it stopped or the
+        iterate just measured (this slot) met the tolerances."""
+        if s.frozen[slot % 2, b] != 0 or s.valid[slot, b] == 0:
+            return False
+        t = s.tol[0]
+        return not (s.res[slot, b] <= t[0] and s.disp[slot, b] <= t[1])
+
     @kernel
-    def fire_update(d: Dofs, fs: Fire, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
+    def fire_update(d: Dofs, s: Slots, slot: int, fs: Fire, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
                     f: wp.array(dtype=vec3), f_const: wp.array(dtype=vec3), q: wp.array(dtype=quat),
                     w: wp.array(dtype=vec3), tau: wp.array(dtype=vec3), tau_const: wp.array(dtype=vec3)):
-        """v += dt F/m; v = (1 - alpha) v + alpha |v| F/|F|; x += dt v (uphill: back up dt_old v/2, v = 0)."""
+        """v += dt F/m; v = (1 - alpha) v + alpha |v| F/|F|; x += dt v (uphill: back up dt_old v/2, v = 0).
+        A copy that stopped, or whose iterate measured in this slot met the tolerances, stays."""
         tid = wp.tid()
         if tid < d.n_nodes:
             g = f[tid]
             f[tid] = f_const[tid]
-            if d.node_free[tid] != 0:
+            if d.node_free[tid] != 0 and fire_moves(s, slot, d.node_copy[tid]):
                 b = d.node_copy[tid]
                 dt = fs.dt[b]
                 vi = v[tid]
@@ -287,7 +407,7 @@ def relaxation(dtype) -> SimpleNamespace:
             k = tid - d.n_nodes
             g = tau[k]
             tau[k] = tau_const[k]
-            if d.frame_free[k] != 0:
+            if d.frame_free[k] != 0 and fire_moves(s, slot, d.frame_copy[k]):
                 b = d.frame_copy[k]
                 dt = fs.dt[b]
                 wk = w[k]
@@ -323,6 +443,7 @@ def relaxation(dtype) -> SimpleNamespace:
             r = frame_rows[k]
             frame_mass[k] = wp.max(factor * wp.max(r[0], wp.max(r[1], r[2])), floor_frame)
 
-    return SimpleNamespace(Dofs=Dofs, Slots=Slots, Fire=Fire, kinetic_step=kinetic_step,
+    return SimpleNamespace(Dofs=Dofs, Slots=Slots, Fire=Fire, vec2=vec2, residual_measures=residual_measures,
+                           kinetic_step=kinetic_step,
                            viscous_step=viscous_step, fire_reduce=fire_reduce, fire_control=fire_control,
                            fire_update=fire_update, control=control, masses_from_rows=masses_from_rows)

@@ -1,9 +1,10 @@
 """Loading protocols: sequences of prescribed loads or clamp displacements.
 
-Each step is warm-started from the last equilibrium. A step whose solve fails is retried with the
-increment halved (step cutting, up to ``max_cuts`` times) from the last equilibrium; a step that
-still fails raises ``NotConverged`` -- an unconverged state is never recorded as an equilibrium.
-Every recorded step keeps the solver's statistics and the clamp reactions.
+Each step is warm-started from the last equilibrium. The steps adapt: a solve that fails is retried
+from the last equilibrium with the increment halved (up to ``max_cuts`` times in a row); after a
+success short of the target the increment doubles again, up to the target. A step that still fails
+raises ``NotConverged`` -- an unconverged state is never recorded as an equilibrium. Every
+recorded step (the intermediate ones too) keeps the solver's statistics and the clamp reactions.
 """
 from __future__ import annotations
 
@@ -47,8 +48,9 @@ def follow(solver, state, control, values: Sequence[float], setter: Callable = s
            on_step: Callable[[LoadStep], None] | None = None) -> list[LoadStep]:
     """Solve at each of ``values`` in turn (load factors by default; see ``displacement_setter``).
 
-    ``start_value`` is the parameter of ``state`` (default 0, the unloaded reference); a failed step
-    is cut in halves between the last equilibrium's value and the target."""
+    ``start_value`` is the parameter of ``state`` (default 0, the unloaded reference). A failed
+    step is cut in halves from the last equilibrium's value (``max_cuts`` consecutive failures
+    raise); after each success the increment doubles, never past the target."""
     values = [float(v) for v in finite("values", values).ravel()]
     scene = solver.scene
     last_value = 0.0 if start_value is None else float(start_value)
@@ -57,8 +59,9 @@ def follow(solver, state, control, values: Sequence[float], setter: Callable = s
     bar = tqdm(values, desc=progress if isinstance(progress, str) else "load steps", disable=not progress,
                leave=False, unit="step")
     for target in bar:
-        value, cuts = target, 0
+        increment, cuts = target - last_value, 0
         while True:
+            value = target if abs(increment) >= abs(target - last_value) else last_value + increment
             setter(control, value)
             res = solver.solve(last_state, control)
             if res.converged:
@@ -69,13 +72,13 @@ def follow(solver, state, control, values: Sequence[float], setter: Callable = s
                     on_step(step)
                 if value == target:
                     break
-                value = target
+                cuts, increment = 0, 2.0 * increment
                 continue
             cuts += 1
             if cuts > max_cuts:
                 raise NotConverged(f"{res.method} failed at load parameter {value:.6g} after {max_cuts} step cuts "
                                    f"from {last_value:.6g}: {res.message} (residual {res.max_residual:.3e})")
-            value = 0.5 * (last_value + value)
+            increment = 0.5 * (value - last_value)
         bar.set_postfix(value=f"{target:.4g}", it=res.iterations, res=f"{res.max_residual:.1e}")
     return steps
 

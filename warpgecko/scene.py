@@ -1,12 +1,13 @@
 """A Scene: a model, the effects acting on it, and the clamps that hold it.
 
 Solvers see a scene through this interface only: ``evaluate_forces`` (all static effects),
-``effects`` with their flags, ``apply_constraints`` and the free-DOF masks, and ``residual``,
-the dimensionless measure every solver converges on:
+``effects`` with their flags, ``apply_constraints`` and the free-DOF masks, ``residual``, the
+force measure of the shared stopping rule (``solvers.convergence``),
 
     r = max( max_free_nodes |f_n| / F_s,  max_free_frames |tau_k| / (F_s L_s) )   per copy,
 
-with F_s = ``force_scale`` (nN) and L_s = ``length_scale`` (nm).
+with F_s = ``force_scale`` (nN) and L_s = ``length_scale`` (nm), and the round-off floors of the
+rule's two measures (``roundoff_floor``, ``displacement_floor``).
 """
 from __future__ import annotations
 
@@ -41,6 +42,7 @@ class Scene:
         t, dev = model.types, model.device
         self._f = wp.zeros(model.n_nodes, dtype=t.vec3, device=dev)
         self._tau = wp.zeros(model.n_frames, dtype=t.vec3, device=dev)
+        self._measure = None  # the force measure's kernel data, built on first use
 
     # ------------------------------------------------------------------ checks
     def _check_rigid_body(self):
@@ -112,28 +114,39 @@ class Scene:
         return f, tau
 
     def residual(self, f, tau) -> np.ndarray:
-        """The convergence measure r per copy (see module docstring), from force arrays."""
-        m, h = self.model, self.model.host
-        fn = np.linalg.norm(f.numpy().astype(np.float64), axis=1) * self.node_free
-        tn = np.linalg.norm(tau.numpy().astype(np.float64), axis=1) * self.frame_free
-        r = np.zeros(m.n_copies)
-        with np.errstate(invalid="ignore"):  # a NaN force propagates as NaN residual
-            np.maximum.at(r, h["node_copy"], fn / self.force_scale)
-            np.maximum.at(r, h["frame_copy"], tn / (self.force_scale * self.length_scale))
-        return r
+        """The force measure r per copy (module docstring; inf where a force is not finite), from
+        force arrays, by the kernel the solvers' checks use."""
+        if self._measure is None:
+            from .solvers.convergence import Measure
+
+            self._measure = Measure(self)
+        return self._measure(f, tau)[0]
+
+    def _position_bound(self) -> float:
+        """|x| (nm) up to which round-off is estimated: the reference geometry or L_s."""
+        return max(float(np.abs(self.model.host["node_X0"]).max()), self.length_scale)
 
     def roundoff_floor(self) -> float:
-        """Estimated residual measure that round-off alone produces at equilibrium: a position
+        """Estimated force measure that round-off alone produces at equilibrium: a position
         error of eps |x| on an edge of length L0 gives a strain eps |x|/L0 and a force
         eps |x| C_s/L0 (nN); a rotation error eps gives a moment eps C_b/l (aJ); effects add their
         own (``Effect.roundoff_floor``)."""
         h = self.model.host
         eps = float(np.finfo(self.model.types.np).eps)
-        xmax = max(float(np.abs(h["node_X0"]).max()), self.length_scale)
+        xmax = self._position_bound()
         f = float((h["edge_Cs"].max(axis=1) * xmax / h["edge_L0"]).max()) / self.force_scale
         mom = float((h["hinge_Cb"].max(axis=1) / h["hinge_ell"]).max()) if self.model.n_hinges else 0.0
         effects = max([e.roundoff_floor() for e in self.effects], default=0.0) / self.force_scale
         return max(eps * max(f, mom / (self.force_scale * self.length_scale)), effects)
+
+    def displacement_floor(self) -> float:
+        """Estimated displacement measure that round-off alone produces at equilibrium: position
+        errors eps |x| leave at DOF i a residual of at most k_i eps max|x| (k_i its Gershgorin
+        stiffness, the row sum of |K_ij|), i.e. e_i <= eps max|x| / L_s, whatever the stiffnesses;
+        twice that for the rounding of the force arithmetic itself. Effects' force floors divided by
+        their own stiffness (force per range of the law) lie far below it."""
+        eps = float(np.finfo(self.model.types.np).eps)
+        return 2.0 * eps * self._position_bound() / self.length_scale
 
     def energy(self, state, control) -> np.ndarray:
         """Total energy per copy (aJ) of the effects that have one."""

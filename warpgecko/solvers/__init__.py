@@ -1,7 +1,9 @@
-"""Static equilibrium solvers: dynamic relaxation (the main solver) and Newton (the reference)."""
+"""Static equilibrium solvers: dynamic relaxation (the main solver) and Newton (the reference), with
+the stopping rule they share (``convergence``)."""
+from .convergence import Tolerances
 from .hybrid import RelaxThenNewton
 from .newton import Newton
 from .relaxation import Relaxation
 from .result import NotConverged, SolveResult
 
-__all__ = ["Newton", "Relaxation", "RelaxThenNewton", "SolveResult", "NotConverged"]
+__all__ = ["Newton", "Relaxation", "RelaxThenNewton", "SolveResult", "NotConverged", "Tolerances"]

@@ -10,10 +10,33 @@ Pseudo-dynamics M a = g(q) with fictitious masses from a Gershgorin bound of the
 
 The iteration loop is captured once in a Warp graph with a device-side loop condition
 (``wp.capture_while``; on a GPU a CUDA conditional graph), so the host synchronizes only once per
-chunk of iterations. Per chunk the masses are refreshed from the current tangent; a chunk that
-meets a non-finite force or a residual growing by 1e6 is rolled back and repeated with heavier
-masses. Convergence is checked on the returned state itself: the residual measure of the scene
-(``Scene.residual``) at or below ``tol`` for every copy.
+chunk of iterations. A chunk ends after ``chunk`` iterations or when every copy meets the stopping
+rule of ``solvers.convergence`` in the loop:
+
+    max_i |g_i| / F_s (or F_s L_s) <= tol    and    max_i |g_i| s_i / (k_i L_s) <= disp_tol,
+
+k_i = m_i / (safety/4) the Gershgorin stiffness of DOF i (the masses' own bound), s_i = 1 for
+nodes and the frame length for frames. The host then applies the same rule, through the same
+device function and precision and with the same masses, to the returned state; only that check
+decides ``converged``. In the loop a copy whose iterate met the rule is taken back to that very
+iterate (kinetic, viscous: the reduction lags one step) and stops, so the host checks the state
+the loop accepted; should the host's sum over all static effects still put it just above a
+tolerance, the copies move on from there, with halved in-loop tolerances, instead of restarting.
+After a full chunk the masses are refreshed from the current tangent; the viscous variant's motion
+goes on (a restart from rest at every chunk cost a pad zipping onto the substrate most of its
+progress), kinetic damping and FIRE restart from rest (they restart at their own events anyway,
+and a kinetic relaxation kept in motion across chunks was seen to lock into a slow cycle). A chunk
+that meets a non-finite force or a residual growing by 1e6 is rolled back and repeated from rest
+with heavier masses.
+
+The solve gives up, with ``converged == False`` and the reason, where the stopping rule's worst
+ratio p = max(r/tol, e/disp_tol) made no new best over the last ``window`` chunks while within
+STALL_RATIO of the tolerances (stagnation: hovering at what round-off lets the scene resolve), or
+where ln p follows a smooth trend over those chunks that would need more iterations than
+``max_iter`` allows (too slow: the explicit scheme needs about sqrt(cond(M^-1 K)) iterations per
+e-fold, and slender, nearly inextensible or mixed-stiffness rods make that condition number huge).
+A relaxation far from the tolerances whose residual jumps about (a pad sliding and zipping) is not
+stopped: it may still settle.
 """
 from __future__ import annotations
 
@@ -24,26 +47,31 @@ import warp as wp
 
 from ..kernels.relaxation import relaxation
 from ..validation import choice, positive, positive_int
+from . import convergence
 from .result import SolveResult
 from .tangent import gershgorin_masses
 
 METHODS = ("kinetic", "viscous", "fire")
 _BODY = 4  # iterations per loop body (one per reduction slot)
+STALL_RATIO = 10.0  # stagnation is judged within this factor of the tolerances
+SMOOTH = 0.25  # rms deviation of ln p from its trend below which a decay counts as steady
 
 
 class Relaxation:
-    def __init__(self, scene, method: str = "viscous", tol: float = 1e-8, max_iter: int = 2_000_000,
-                 chunk: int = 4000, mass_safety: float = 1.2, max_recoveries: int = 4,
-                 fire_dt_max: float | None = None):
+    def __init__(self, scene, method: str = "viscous", tol: float | None = None, disp_tol: float | None = None,
+                 max_iter: int = 2_000_000, chunk: int = 4000, mass_safety: float = 1.2, max_recoveries: int = 4,
+                 fire_dt_max: float | None = None, window: int = 12):
+        """``tol``: on the force measure, ``disp_tol``: on the displacement measure (both relative,
+        ``solvers.convergence``); left out, each is its default (1e-8, 1e-12) or, where the scene's
+        round-off floor does not allow that, 8 x the floor. The tolerances used are in
+        ``self.tolerances`` and in every result. ``window``: chunks over which progress is judged."""
         self.scene = scene
         self.method = choice("method", method, METHODS)
-        self.tol = float(positive("tol (relative residual)", tol))
-        floor = scene.roundoff_floor()
-        if self.tol < 2.0 * floor:
-            raise ValueError(f"tol = {tol:g} is below twice the round-off floor of this scene in "
-                             f"{scene.model.dtype.__name__} ({floor:.2e}); it could never be reached")
+        self.tolerances = convergence.tolerances(scene, tol, disp_tol)
+        self.tol = self.tolerances.force
         self.max_iter = positive_int("max_iter", max_iter, _BODY)
         self.chunk = positive_int("chunk", chunk, _BODY)
+        self.window = positive_int("window (chunks)", window)
         self.mass_safety = float(positive("mass_safety", mass_safety))
         if self.mass_safety < 1.0:
             raise ValueError(f"mass_safety must be >= 1 (stability bound); got {mass_safety!r}")
@@ -65,21 +93,17 @@ class Relaxation:
         z3 = lambda n: wp.zeros(n, dtype=t.vec3, device=dev)  # noqa: E731
         self.f, self.tau, self.f_const, self.tau_const = z3(m.n_nodes), z3(m.n_frames), z3(m.n_nodes), z3(m.n_frames)
         self.f_prev, self.tau_prev = z3(m.n_nodes), z3(m.n_frames)
-        d = K.Dofs()
-        d.n_nodes, d.n_copies = m.n_nodes, m.n_copies
-        d.node_free = wp.array(sc.node_free, dtype=wp.int32, device=dev)
-        d.frame_free = wp.array(sc.frame_free, dtype=wp.int32, device=dev)
-        d.node_copy, d.frame_copy = m.node_copy, m.frame_copy
-        d.node_mass = wp.ones(m.n_nodes, dtype=dtype, device=dev)
-        d.frame_mass = wp.ones(m.n_frames, dtype=dtype, device=dev)
-        d.inv_force_scale = dtype(1.0 / sc.force_scale)
-        d.inv_moment_scale = dtype(1.0 / (sc.force_scale * sc.length_scale))
-        self.dofs = d
+        self.mass_factor = wp.ones(1, dtype=dtype, device=dev)
+        self.dofs = convergence.dofs(sc, wp.ones(m.n_nodes, dtype=dtype, device=dev),
+                                     wp.ones(m.n_frames, dtype=dtype, device=dev), self.mass_factor)
         s = K.Slots()
         B = m.n_copies
-        for name in ("ke", "res", "aux0", "aux1", "aux2"):
+        for name in ("ke", "res", "disp", "aux0", "aux1", "aux2"):
             setattr(s, name, wp.zeros((4, B), dtype=dtype, device=dev))
         s.flag = wp.zeros((4, B), dtype=wp.int32, device=dev)
+        s.valid = wp.zeros((4, B), dtype=wp.int32, device=dev)
+        s.frozen = wp.zeros((2, B), dtype=wp.int32, device=dev)
+        s.tol = wp.zeros(1, dtype=K.vec2, device=dev)
         s.unconverged = wp.zeros(4, dtype=wp.int32, device=dev)
         s.bad = wp.zeros(B, dtype=wp.int32, device=dev)
         s.bad_any = wp.zeros(1, dtype=wp.int32, device=dev)
@@ -103,19 +127,19 @@ class Relaxation:
         for e in self._dynamic:
             e.apply(st, self.ctl, self.f, self.tau)
         n = m.n_nodes + m.n_frames
-        tol, one = m.dtype(self.tol), m.dtype(1.0)
+        one = m.dtype(1.0)
         if self.method == "kinetic":
-            wp.launch(K.kinetic_step, dim=n, device=dev, inputs=[self.dofs, self.slots, slot, tol, one, st.x, st.v, self.f,
+            wp.launch(K.kinetic_step, dim=n, device=dev, inputs=[self.dofs, self.slots, slot, one, st.x, st.v, self.f,
                                                                   self.f_const, st.q, st.w, self.tau, self.tau_const])
         elif self.method == "viscous":
             wp.launch(K.viscous_step, dim=n, device=dev,
-                      inputs=[self.dofs, self.slots, slot, tol, one, st.x, st.v, self.f, self.f_const, self.f_prev,
+                      inputs=[self.dofs, self.slots, slot, one, st.x, st.v, self.f, self.f_const, self.f_prev,
                               st.q, st.w, self.tau, self.tau_const, self.tau_prev])
         else:
-            wp.launch(K.fire_reduce, dim=n, device=dev, inputs=[self.dofs, self.slots, slot, tol, st.v, self.f, st.w, self.tau])
+            wp.launch(K.fire_reduce, dim=n, device=dev, inputs=[self.dofs, self.slots, slot, st.v, self.f, st.w, self.tau])
             wp.launch(K.fire_control, dim=m.n_copies, device=dev, inputs=[self.slots, self.fire, slot])
-            wp.launch(K.fire_update, dim=n, device=dev, inputs=[self.dofs, self.fire, st.x, st.v, self.f, self.f_const,
-                                                                 st.q, st.w, self.tau, self.tau_const])
+            wp.launch(K.fire_update, dim=n, device=dev, inputs=[self.dofs, self.slots, slot, self.fire, st.x, st.v, self.f,
+                                                                 self.f_const, st.q, st.w, self.tau, self.tau_const])
 
     def _body(self):
         for slot in range(_BODY):
@@ -141,8 +165,8 @@ class Relaxation:
     # ------------------------------------------------------------------ solve
     def _reset_dynamics(self):
         s, fs, m = self.slots, self.fire, self.scene.model
-        for a in (s.ke, s.res, s.aux0, s.aux1, s.aux2, s.flag, s.unconverged, s.bad, s.bad_any, self.st.v, self.st.w,
-                  self.f_prev, self.tau_prev, fs.n_pos, fs.uphill, fs.it, fs.mix):
+        for a in (s.ke, s.res, s.disp, s.aux0, s.aux1, s.aux2, s.flag, s.valid, s.frozen, s.unconverged, s.bad,
+                  s.bad_any, self.st.v, self.st.w, self.f_prev, self.tau_prev, fs.n_pos, fs.uphill, fs.it, fs.mix):
             a.zero_()
         fs.dt.fill_(m.dtype(self.fire_dt_start))
         fs.dt_old.fill_(m.dtype(self.fire_dt_start))
@@ -157,9 +181,52 @@ class Relaxation:
         w2 = np.sum(self.st.w.numpy().reshape(-1, 3) ** 2, axis=1)
         return 0.5 * float(d.node_mass.numpy() @ v2 + d.frame_mass.numpy() @ w2)
 
-    def _residual_here(self):
+    def _masses(self, safety: float) -> None:
+        """Fictitious masses from the tangent at the current state; the mass factor with them."""
+        gershgorin_masses(self.scene, self.st, self.dofs.node_mass, self.dofs.frame_mass, safety)
+        self.mass_factor.fill_(self.scene.model.dtype(safety / 4.0))
+
+    def _measures(self):
+        """(force, displacement) measures per copy at the current state, with the current masses."""
         f, tau = self.scene.evaluate_forces(self.st, self.ctl)
-        return self.scene.residual(f, tau)
+        return convergence.evaluate(self.scene, self.dofs, f, tau)
+
+    def _progress(self, force, disp) -> float:
+        """The stopping rule's worst ratio over copies: <= 1 when converged."""
+        t = self.tolerances
+        return float(max(np.max(force) / t.force, np.max(disp) / t.displacement))
+
+    def _gives_up(self, marks, max_iter: int) -> str:
+        """Reason to stop early, or '': ``marks`` holds (iterations, progress ratio p) after each
+        chunk (p <= 1: converged); judged over the last ``window`` chunks. Stagnation: no new best p
+        while the best is within STALL_RATIO of the tolerances (hovering at what round-off lets
+        this scene resolve). Too slow: ln p smooth (within SMOOTH of a straight line in the
+        iterations: a steady decay, unlike a pad sliding and zipping, whose residual jumps by
+        orders of magnitude) and that line, extrapolated, not reaching p = 1 within ``max_iter``."""
+        w = self.window
+        if len(marks) <= w:
+            return ""
+        its = np.array([it for it, _ in marks], dtype=float)
+        ps = np.array([p for _, p in marks])
+        span = int(its[-1] - its[-w - 1])
+        if ps[-w:].min() >= ps[:-w].min() and ps[:-w].min() <= STALL_RATIO:
+            return (f"stagnated: no progress in the last {w} chunks ({span} iterations) within a factor "
+                    f"{ps[:-w].min():.3g} of the tolerances ({self.tolerances}); they may lie below what "
+                    "round-off lets this scene resolve")
+        x, y = its[-w - 1:], np.log(ps[-w - 1:])
+        slope, intercept = np.polyfit(x, y, 1)
+        if np.std(y - (slope * x + intercept)) > SMOOTH:
+            return ""
+        if slope < 0 and its[-1] + y[-1] / -slope <= max_iter:
+            return ""
+        trend = (f"falls too slowly: about {y[-1] / -slope:.3g} more iterations, beyond max_iter = {max_iter}"
+                 if slope < 0 else "is not falling")
+        head = (f"over the last {span} iterations the worst ratio to the tolerances ({self.tolerances}), "
+                f"{ps[-1]:.3g}, {trend}")
+        if ps[-1] <= STALL_RATIO:
+            return f"stagnated near the tolerances: {head}; they may lie below what this scene resolves"
+        return (f"too slow: {head}; explicit relaxation needs ~sqrt(cond(M^-1 K)) iterations per e-fold, large "
+                "for slender, nearly inextensible or mixed-stiffness rods: use Newton")
 
     def solve(self, state, control, progress=None, max_iter: int | None = None) -> SolveResult:
         """Relax ``state`` (not modified) under ``control``; returns a result with a new state.
@@ -177,21 +244,25 @@ class Relaxation:
         for e in self._constant:
             e.apply(self.st, self.ctl, self.f_const, self.tau_const)
         safety = self.mass_safety
-        gershgorin_masses(sc, self.st, self.dofs.node_mass, self.dofs.frame_mass, safety)
+        self._masses(safety)
         self._reset_dynamics()
-        res = self._residual_here()
+        in_loop = [self.tolerances.force, self.tolerances.displacement]
+        self.slots.tol.fill_(self._k.vec2(*in_loop))
+        res, disp = self._measures()
         history, total, recoveries, message = [float(res.max())], 0, 0, ""
         kinetic = [0.0]
-        converged = bool(np.all(res <= self.tol))
+        marks = [(0, self._progress(res, disp))]
+        converged = bool(np.all(self.tolerances.met(res, disp)))
         backup = self.st.copy()
         while not converged:
             if total >= max_iter:
                 message = f"iteration limit {max_iter} reached"
                 break
             start_res = max(history[-1], self.tol)
-            total += self._run_chunk()
+            done = self._run_chunk()
+            total += done
             bad = bool(self.slots.bad_any.numpy()[0])
-            res = self._residual_here()
+            res, disp = self._measures()
             if bad or not np.all(np.isfinite(res)) or res.max() > 1e6 * start_res:
                 if recoveries >= self.max_recoveries:
                     message = "non-finite or diverging forces; masses raised %d times without recovery" % recoveries
@@ -199,17 +270,35 @@ class Relaxation:
                 recoveries += 1
                 safety *= 4.0
                 self.st.assign(backup)
-                res = self._residual_here()
+                res, disp = self._measures()
+                self._masses(safety)
+                self._reset_dynamics()  # the rolled-back state restarts from rest
             else:
                 history.append(float(res.max()))
                 kinetic.append(self._kinetic_energy())
-                converged = bool(np.all(res <= self.tol))
+                marks.append((total, self._progress(res, disp)))
+                converged = bool(np.all(self.tolerances.met(res, disp)))
                 backup.assign(self.st)
                 if progress is not None:
                     progress(total, float(res.max()))
-            if not converged:
-                gershgorin_masses(sc, self.st, self.dofs.node_mass, self.dofs.frame_mass, safety)
-                self._reset_dynamics()
+                if not converged:
+                    message = self._gives_up(marks, max_iter)
+                    if message:
+                        break
+                if converged:
+                    break
+                if done >= self.chunk:  # a full chunk: masses from the current tangent
+                    self._masses(safety)
+                    if self.method != "viscous":
+                        self._reset_dynamics()
+                else:
+                    # every copy stopped at an iterate the in-loop check accepted, which the host's
+                    # evaluation of all static effects (another summation order) puts just above a
+                    # tolerance: the copies move on from there with a stricter in-loop check
+                    in_loop = [0.5 * t for t in in_loop]
+                    self.slots.tol.fill_(self._k.vec2(*in_loop))
+                    self.slots.frozen.zero_()
+                    self.slots.valid.zero_()
         return SolveResult(converged=converged, iterations=total, residual=res, method=f"relax-{self.method}",
                            message=message, history=history, kinetic_energy=kinetic, wall_s=time.perf_counter() - t0,
-                           state=self.st.copy())
+                           state=self.st.copy(), displacement_residual=disp, tolerances=self.tolerances)

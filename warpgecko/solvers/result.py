@@ -14,9 +14,15 @@ class NotConverged(RuntimeError):
 class SolveResult:
     """Outcome of one static solve.
 
-    converged: every copy reached the tolerance at the returned state (checked there, not lagged).
-    residual: the scene's dimensionless residual per copy at the returned state.
-    history: the largest residual over copies after each Newton iteration or relaxation chunk.
+    converged: every copy met the stopping rule (``solvers.convergence``) at the returned state
+        (checked there, not lagged); for Newton also its last correction was below the displacement
+        tolerance.
+    residual: the force measure per copy at the returned state (``Scene.residual``).
+    displacement_residual: the displacement measure per copy at the returned state.
+    tolerances: the ``Tolerances`` (force, displacement) the solve worked to.
+    error_estimate: Newton only: per copy the largest |K^-1 g| over the free DOFs (positions, and
+        rotations x frame length) relative to L_s, of the last correction (NaN where not computed).
+    history: the largest force measure over copies after each Newton iteration or relaxation chunk.
     kinetic_energy: relaxation only: the fictitious kinetic energy (aJ per unit dt^2, summed over
         copies) at the start and after each chunk; empty for Newton.
     state: the final state; an equilibrium only if ``converged``.
@@ -32,6 +38,9 @@ class SolveResult:
     wall_s: float = 0.0
     state: object = None
     rates: list[float] = field(default_factory=list)  # Newton: measured orders of convergence
+    displacement_residual: np.ndarray | None = None
+    tolerances: object = None
+    error_estimate: np.ndarray | None = None
 
     @property
     def max_residual(self) -> float:
@@ -41,5 +50,6 @@ class SolveResult:
         """Return self if converged, else raise NotConverged with the message."""
         if not self.converged:
             raise NotConverged(f"{self.method} did not converge: {self.message} "
-                               f"(residual {self.max_residual:.3e} after {self.iterations} iterations)")
+                               f"(residual {self.max_residual:.3e} after {self.iterations} iterations"
+                               f"{'; tolerances ' + str(self.tolerances) if self.tolerances else ''})")
         return self

@@ -1,0 +1,130 @@
+"""The stopping rule every solver shares: two measures per free DOF and the tolerances they meet.
+
+For a free node or frame i with generalized force g_i (nN on nodes, aJ on frames) at a state,
+
+    force measure         r_i = |g_i| / F_s  (nodes),   |g_i| / (F_s L_s)  (frames)
+    displacement measure  e_i = |g_i| s_i / (k_i L_s)
+
+with F_s, L_s the scene's force and length scales, k_i the DOF's Gershgorin stiffness (the largest
+absolute row sum of its rows of the tangent, rotations measured as l theta; nN/nm) and s_i = 1 for
+nodes, the frame's length l for frames. e_i is the displacement (nm, or rotation x l) that would
+balance g_i against the DOF's own stiffness, relative to L_s. A copy is converged when
+
+    max_i r_i <= tol_force   and   max_i e_i <= tol_disp.
+
+The force measure alone cannot be tight where stiffnesses differ: its round-off floor is set by
+the stiffest element (eps |x| k_max / F_s), so a soft region could stay unbalanced under a
+tolerance that the stiff region can just reach. The displacement measure divides each DOF's
+residual by its own stiffness, and its round-off floor is eps max|x| / L_s whatever the
+stiffnesses (the residual that a position error eps |x| leaves at a DOF is at most k_i eps |x|, by
+the definition of k_i): a tight displacement tolerance is always reachable. Neither measure bounds
+the distance to the discrete equilibrium by itself -- the error is K^-1 g, up to cond(D^-1 K) times
+e -- which is why Newton also requires its own correction, K^-1 g per DOF, below tol_disp L_s
+(``solvers.newton``).
+
+The measures are computed by one device function (``kernels.relaxation.dof_measures``) for the
+relaxation's in-loop check, for its check on the returned state and for Newton, in the model's
+precision: the in-loop and host checks of the same forces give the same answer.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from ..kernels.relaxation import relaxation
+from .tangent import gershgorin_masses
+
+#: the default tolerances where the scene's round-off floors allow them
+FORCE_TOL = 1e-8
+DISP_TOL = 1e-12
+#: a default tolerance is at least this many times the round-off floor of its measure
+FLOOR_MARGIN = 8.0
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """force: on max r_i (-); displacement: on max e_i (-), both as in the module docstring."""
+
+    force: float
+    displacement: float
+
+    def met(self, force: np.ndarray, disp: np.ndarray) -> np.ndarray:
+        """Per copy: both measures at or below their tolerances."""
+        return (np.asarray(force) <= self.force) & (np.asarray(disp) <= self.displacement)
+
+    def __str__(self) -> str:
+        return f"force {self.force:.3g}, displacement {self.displacement:.3g}"
+
+
+def tolerances(scene, force: float | None = None, displacement: float | None = None,
+               force_default: float = FORCE_TOL, disp_default: float = DISP_TOL,
+               force_margin: float = FLOOR_MARGIN) -> Tolerances:
+    """Tolerances for ``scene``: given values are kept (refused below twice the measure's round-off
+    floor, where they could never be reached); a missing one is the default, raised to a margin
+    (``force_margin`` for the force measure, FLOOR_MARGIN for the displacement measure) times the
+    floor where the scene's round-off does not allow the default."""
+    out = []
+    floors = (scene.roundoff_floor(), scene.displacement_floor())
+    for name, value, default, floor, margin in (
+            ("tol (relative residual)", force, force_default, floors[0], force_margin),
+            ("disp_tol (relative displacement)", displacement, disp_default, floors[1], FLOOR_MARGIN)):
+        if value is None:
+            out.append(max(float(default), margin * floor))
+            continue
+        value = float(value)
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be > 0; got {value!r}")
+        if value < 2.0 * floor:
+            raise ValueError(f"{name} = {value:g} is below twice the round-off floor of this scene in "
+                             f"{scene.model.dtype.__name__} ({floor:.2e}); it could never be reached")
+        out.append(value)
+    return Tolerances(*out)
+
+
+def dofs(scene, node_mass, frame_mass, mass_factor):
+    """The kernels' per-DOF struct for ``scene`` with masses m_i = c k_i (``mass_factor`` = [c])."""
+    m = scene.model
+    K = relaxation(m.dtype)
+    d = K.Dofs()
+    d.n_nodes, d.n_copies = m.n_nodes, m.n_copies
+    d.node_free = wp.array(scene.node_free, dtype=wp.int32, device=m.device)
+    d.frame_free = wp.array(scene.frame_free, dtype=wp.int32, device=m.device)
+    d.node_copy, d.frame_copy = m.node_copy, m.frame_copy
+    d.node_mass, d.frame_mass, d.mass_factor = node_mass, frame_mass, mass_factor
+    d.frame_length = m.frame_length
+    d.inv_force_scale = m.dtype(1.0 / scene.force_scale)
+    d.inv_moment_scale = m.dtype(1.0 / (scene.force_scale * scene.length_scale))
+    d.inv_length_scale = m.dtype(1.0 / scene.length_scale)
+    return d
+
+
+def evaluate(scene, d, f, tau) -> tuple[np.ndarray, np.ndarray]:
+    """(max r_i, max e_i) per copy over the free DOFs of ``d`` for the forces f, tau (inf where a
+    force is not finite)."""
+    m = scene.model
+    K = relaxation(m.dtype)
+    force = wp.zeros(m.n_copies, dtype=m.dtype, device=m.device)
+    disp = wp.zeros(m.n_copies, dtype=m.dtype, device=m.device)
+    wp.launch(K.residual_measures, dim=m.n_nodes + m.n_frames, device=m.device, inputs=[d, f, tau, force, disp])
+    return force.numpy().astype(np.float64), disp.numpy().astype(np.float64)
+
+
+class Measure:
+    """Both measures of a scene with the Gershgorin stiffness k_i of a chosen state (``refresh``);
+    the force measure alone needs no refresh."""
+
+    def __init__(self, scene):
+        m = scene.model
+        self.scene = scene
+        self.node_k = wp.ones(m.n_nodes, dtype=m.dtype, device=m.device)
+        self.frame_k = wp.ones(m.n_frames, dtype=m.dtype, device=m.device)
+        self.dofs = dofs(scene, self.node_k, self.frame_k, wp.ones(1, dtype=m.dtype, device=m.device))
+
+    def refresh(self, state) -> None:
+        """k_i from the tangent at ``state`` (mass factor 1: safety 4 at dt = 1)."""
+        gershgorin_masses(self.scene, state, self.node_k, self.frame_k, safety=4.0)
+
+    def __call__(self, f, tau) -> tuple[np.ndarray, np.ndarray]:
+        return evaluate(self.scene, self.dofs, f, tau)
