@@ -18,7 +18,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 SCRIPTS = ("spatula_pulloff.py", "seta_pulloff.py", "bench_relaxation.py", "accuracy_vs_time.py",
-           "cantilever_demo.py", "pyelastica_reference.py")
+           "cantilever_demo.py", "pyelastica_reference.py", "convergence_study.py")
 LAW = ROOT / "tests" / "data" / "spatula_pulloff_paper.json"
 
 
@@ -58,6 +58,7 @@ BAD = {
                             ["--methods", "newton"], ["--presets", "slow"], ["--families", "all"],
                             ["--reference-mesh", "-5"], ["--device", "tpu"], ["--reference-from", "/nonexistent.json"]],
     "cantilever_demo.py": [["--elements", "0"], ["--load", "-5"], ["--device", "tpu"]],
+    "convergence_study.py": [["--cases", "slender,glass"], ["--device", "tpu"]],
     "pyelastica_reference.py": [["--elements", "0"], ["--load", "-1"], ["--tol", "0"], ["--max-wall-s", "nan"]],
 }
 CASES = [(s, flag) for s, flags in BAD.items() for flag in flags]

@@ -19,6 +19,7 @@ __version__ = "0.1.0"
 #: public name -> the module that defines it
 _WHERE = {
     "Effect": ".effects.base", "Stencil": ".effects.base", "Clamp": ".effects.clamp",
+    "PadAdhesion": ".effects.adhesion", "TipLawEffect": ".effects.tip_law", "Tolerances": ".solvers",
     "Elasticity": ".effects.elasticity", "PointLoad": ".effects.loads", "PointMoment": ".effects.loads",
     "ViscousDrag": ".effects.loads", "Model": ".model", "RodNetwork": ".network", "Scene": ".scene",
     "Material": ".sections", "Section": ".sections", "Newton": ".solvers", "NotConverged": ".solvers",
@@ -26,20 +27,22 @@ _WHERE = {
     "State": ".state",
 }
 
-__all__ = ["Clamp", "Control", "Effect", "Elasticity", "Material", "Model", "Newton", "NotConverged", "PointLoad",
-           "PointMoment", "Relaxation", "RelaxThenNewton", "RodNetwork", "Scene", "Section", "SolveResult", "State",
-           "Stencil", "ViscousDrag"]
+__all__ = ["Clamp", "Control", "Effect", "Elasticity", "Material", "Model", "Newton", "NotConverged", "PadAdhesion",
+           "PointLoad", "PointMoment", "Relaxation", "RelaxThenNewton", "RodNetwork", "Scene", "Section", "SolveResult",
+           "State", "Stencil", "TipLawEffect", "Tolerances", "ViscousDrag"]
 
 if TYPE_CHECKING:
+    from .effects.adhesion import PadAdhesion
     from .effects.base import Effect, Stencil
     from .effects.clamp import Clamp
     from .effects.elasticity import Elasticity
     from .effects.loads import PointLoad, PointMoment, ViscousDrag
+    from .effects.tip_law import TipLawEffect
     from .model import Model
     from .network import RodNetwork
     from .scene import Scene
     from .sections import Material, Section
-    from .solvers import Newton, NotConverged, Relaxation, RelaxThenNewton, SolveResult
+    from .solvers import Newton, NotConverged, Relaxation, RelaxThenNewton, SolveResult, Tolerances
     from .state import Control, State
 
 
