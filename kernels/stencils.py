@@ -13,9 +13,20 @@ For each (shape, func, Params) this module builds
 * ``forces``: gathers the state, calls func and scatter-adds the forces (atomics);
 * ``local``: calls func on the state plus local perturbations d0, d1, d2 (positions added,
   rotations retracted as spatial spins) and writes W and the local forces per stencil, without
-  scatter. Its adjoint, seeded with a unit vector on one local force component, returns one row
-  of the local Jacobian d(force)/d(perturbation) for every stencil at once; the Newton tangent and
-  the Gershgorin bound of the relaxation masses are built from these rows.
+  scatter (the energies);
+* ``stiffness``: the fused tangent. One thread per (term s, local force row r = (block, comp));
+  it evaluates func at the state with the perturbation of each local block b read from a zero
+  array at the index of the row's destination, ``zero[3 slot[s, block nb + b] + comp]`` (times the
+  block's ``keep`` factor, 0 for a column an approximate tangent drops), and outputs that force
+  component. Its adjoint, seeded with -1 on every output, therefore *adds* row ``comp`` of the
+  stiffness block K_sb = -d(force of block)/d(perturbation of b) to row ``3 slot + comp`` of the
+  adjoint array of ``zero``: one launch writes every term's blocks wherever ``slot`` sends them
+  (the solver's block-sparse layout, or each term's own blocks), summing the terms that share a
+  block. ``opposite = (r, r2)`` declares that block r2's force is exactly minus block r's for every
+  state (internal forces: the rod's f_j = -f_i, tau_b = -tau_a); then no thread runs for r2's rows:
+  r's threads read the perturbation as ``zero[row of r] - zero[row of r2]``, whose adjoint writes
+  the negated rows to r2's destination as well;
+* ``add_row_abs``: the Gershgorin row sums of every term's own blocks (the relaxation masses).
 """
 
 import functools
@@ -32,14 +43,47 @@ SHAPES = {"edge": (False, False, True), "hinge": (True, True), "node": (False,)}
 
 
 @functools.cache
-def stencil_kernels(shape: str, func, params_type, dtype) -> SimpleNamespace:
+def stencil_kernels(shape: str, func, params_type, dtype, opposite=None) -> SimpleNamespace:
     t = types(dtype)
     vec3, quat = t.vec3, t.quat
     retract = rotations(dtype).retract
     n_blocks = len(SHAPES.get(shape, ()))
-    mod = module_name(f"{__name__}.{shape}.{func.key}", dtype)
+    if opposite is not None and not (len(opposite) == 2 and 0 <= opposite[0] < opposite[1] < n_blocks):
+        raise ValueError(f"opposite must be two local blocks r < r2 of a {shape!r} stencil (0..{n_blocks - 1}); "
+                         f"got {opposite!r}")
+    src, dst = opposite if opposite is not None else (-1, -1)
+    rows = 3 * (n_blocks - (opposite is not None))  # local force rows per term that threads compute
+    mod = module_name(f"{__name__}.{shape}.{func.key}" + (f".opp{src}{dst}" if opposite else ""), dtype)
     kernel = wp.kernel(enable_backward=False, module=mod)
     differentiable = wp.kernel(enable_backward=True, module=mod)
+
+    @wp.func(module=mod)
+    def unit(c: int):
+        """The unit vector e_c."""
+        one = dtype(1.0)
+        zero = dtype(0.0)
+        return vec3(wp.where(c == 0, one, zero), wp.where(c == 1, one, zero), wp.where(c == 2, one, zero))
+
+    @wp.func(module=mod)
+    def row_of(tid: int):
+        """(term, local block, component) of a stiffness thread (blocks skip ``opposite[1]``)."""
+        s = tid // rows
+        k = (tid - s * rows) // 3
+        block = k
+        if wp.static(dst >= 0):
+            if k >= dst:
+                block = k + 1
+        return s, block, tid - s * rows - 3 * k
+
+    @wp.func(module=mod)
+    def perturbation(zero: wp.array(dtype=vec3), slot: wp.array2d(dtype=wp.int32), s: int, block: int, b: int,
+                     comp: int, keep: dtype):
+        """The (zero) perturbation of local block b seen by row (block, comp) of term s."""
+        d = zero[3 * slot[s, block * n_blocks + b] + comp]
+        if wp.static(dst >= 0):
+            if block == src:
+                d = d - zero[3 * slot[s, dst * n_blocks + b] + comp]
+        return d * keep
 
     if shape == "edge":
 
@@ -71,6 +115,18 @@ def stencil_kernels(shape: str, func, params_type, dtype) -> SimpleNamespace:
             g0[s] = a
             g1[s] = b
             g2[s] = c
+
+        @differentiable
+        def stiffness(topo: Topology, p: params_type, items: wp.array(dtype=wp.int32),
+                      x: wp.array(dtype=vec3), q: wp.array(dtype=quat), keep: vec3,
+                      slot: wp.array2d(dtype=wp.int32), zero: wp.array(dtype=vec3), out: wp.array(dtype=dtype)):
+            s, block, comp = row_of(wp.tid())
+            e = items[s]
+            d0 = perturbation(zero, slot, s, block, 0, comp, keep[0])
+            d1 = perturbation(zero, slot, s, block, 1, comp, keep[1])
+            d2 = perturbation(zero, slot, s, block, 2, comp, keep[2])
+            w, a, b, c = func(p, s, x[topo.edge_i[e]] + d0, x[topo.edge_j[e]] + d1, retract(d2, q[topo.edge_frame[e]]))
+            out[wp.tid()] = wp.dot(wp.where(block == 0, a, wp.where(block == 1, b, c)), unit(comp))
 
         @kernel
         def dofs(topo: Topology, items: wp.array(dtype=wp.int32), out: wp.array2d(dtype=wp.int32)):
@@ -107,6 +163,17 @@ def stencil_kernels(shape: str, func, params_type, dtype) -> SimpleNamespace:
             g0[s] = a
             g1[s] = b
 
+        @differentiable
+        def stiffness(topo: Topology, p: params_type, items: wp.array(dtype=wp.int32),
+                      x: wp.array(dtype=vec3), q: wp.array(dtype=quat), keep: vec3,
+                      slot: wp.array2d(dtype=wp.int32), zero: wp.array(dtype=vec3), out: wp.array(dtype=dtype)):
+            s, block, comp = row_of(wp.tid())
+            h = items[s]
+            d0 = perturbation(zero, slot, s, block, 0, comp, keep[0])
+            d1 = perturbation(zero, slot, s, block, 1, comp, keep[1])
+            w, a, b = func(p, s, retract(d0, q[topo.hinge_a[h]]), retract(d1, q[topo.hinge_b[h]]))
+            out[wp.tid()] = wp.dot(wp.where(block == 0, a, b), unit(comp))
+
         @kernel
         def dofs(topo: Topology, items: wp.array(dtype=wp.int32), out: wp.array2d(dtype=wp.int32)):
             s = wp.tid()
@@ -136,6 +203,15 @@ def stencil_kernels(shape: str, func, params_type, dtype) -> SimpleNamespace:
             W[s] = w
             g0[s] = a
 
+        @differentiable
+        def stiffness(topo: Topology, p: params_type, items: wp.array(dtype=wp.int32),
+                      x: wp.array(dtype=vec3), q: wp.array(dtype=quat), keep: vec3,
+                      slot: wp.array2d(dtype=wp.int32), zero: wp.array(dtype=vec3), out: wp.array(dtype=dtype)):
+            s, block, comp = row_of(wp.tid())
+            d0 = perturbation(zero, slot, s, block, 0, comp, keep[0])
+            w, a = func(p, s, x[items[s]] + d0)
+            out[wp.tid()] = wp.dot(a, unit(comp))
+
         @kernel
         def dofs(topo: Topology, items: wp.array(dtype=wp.int32), out: wp.array2d(dtype=wp.int32)):
             s = wp.tid()
@@ -145,26 +221,26 @@ def stencil_kernels(shape: str, func, params_type, dtype) -> SimpleNamespace:
         raise ValueError(f"stencil shape must be one of {sorted(SHAPES)}; got {shape!r}")
 
     @kernel
-    def add_row_abs(d0: wp.array(dtype=vec3), d1: wp.array(dtype=vec3), d2: wp.array(dtype=vec3),
-                    dof: wp.array2d(dtype=wp.int32), frame_blocks: wp.vec3i, block: int, comp: int,
-                    frame_len: wp.array(dtype=dtype),
-                    node_rows: wp.array(dtype=vec3), frame_rows: wp.array(dtype=vec3)):
-        """Gershgorin bound of one local row r = (block, comp), added to its global DOF:
-        sum_j |J_rj| / s_j with s_j = 1 for translations and the frame length l for rotations,
-        times l if the row itself is a rotation (rotations measured as l * theta, nm)."""
-        s = wp.tid()
+    def add_row_abs(blocks: wp.array(dtype=vec3), n: int, dof: wp.array2d(dtype=wp.int32), frame_blocks: wp.vec3i,
+                    frame_len: wp.array(dtype=dtype), node_rows: wp.array(dtype=vec3),
+                    frame_rows: wp.array(dtype=vec3)):
+        """Gershgorin bound of every local row r = (block, comp) of every term s, added to its global
+        DOF: sum_j |K_rj| / s_j with s_j = 1 for translations and the frame length l for rotations,
+        times l if the row itself is a rotation (rotations measured as l * theta, nm). ``blocks``:
+        the terms' own stiffness blocks (row c of block (s, block, b) at 3 ((s nb + block) nb + b) + c);
+        threads ordered row-major over (block, comp), then s."""
+        tid = wp.tid()
+        rc = tid // n
+        s = tid - rc * n
+        block = rc // 3
+        comp = rc - 3 * block
         r = dtype(0.0)
-        for bl in range(3):
-            if bl < n_blocks:
-                a = d0[s]
-                if bl == 1:
-                    a = d1[s]
-                if bl == 2:
-                    a = d2[s]
-                sa = wp.abs(a[0]) + wp.abs(a[1]) + wp.abs(a[2])
-                if frame_blocks[bl] != 0:
-                    sa = sa / frame_len[dof[s, bl]]
-                r = r + sa
+        for bl in range(n_blocks):
+            a = blocks[3 * ((s * n_blocks + block) * n_blocks + bl) + comp]
+            sa = wp.abs(a[0]) + wp.abs(a[1]) + wp.abs(a[2])
+            if frame_blocks[bl] != 0:
+                sa = sa / frame_len[dof[s, bl]]
+            r = r + sa
         v = vec3()
         if frame_blocks[block] != 0:
             k = dof[s, block]
@@ -174,5 +250,5 @@ def stencil_kernels(shape: str, func, params_type, dtype) -> SimpleNamespace:
             v[comp] = r
             wp.atomic_add(node_rows, dof[s, block], v)
 
-    return SimpleNamespace(forces=forces, local=local, dofs=dofs, add_row_abs=add_row_abs,
-                           blocks=SHAPES[shape])
+    return SimpleNamespace(forces=forces, local=local, stiffness=stiffness, dofs=dofs, add_row_abs=add_row_abs,
+                           blocks=SHAPES[shape], rows=rows)

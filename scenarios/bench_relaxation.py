@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from warpgecko.cli import device, positive, positive_list, subset
+from warpgecko.io.cli import device, positive, positive_list, subset
 
 L, D, E = 1000.0, 100.0, 2.0
 EI = E * np.pi * D**4 / 64.0
@@ -105,7 +105,7 @@ def main(argv=None) -> int:
 
     wp.config.quiet = True
     from warpgecko.device import resolve_device
-    from warpgecko.outputs import environment, staged_output, write_csv, write_json
+    from warpgecko.io.outputs import environment, staged_output, write_csv, write_json
 
     device = resolve_device(args.device)
     gpu = device.startswith("cuda")

@@ -73,8 +73,7 @@ def test_device_law_matches_the_fit_with_its_energy_and_tangent():
         Wp, Wm = tip_force(m, eff, st, z + h)[1], tip_force(m, eff, st, z - h)[1]
         assert -(Wp - Wm) / (2 * h) == pytest.approx(f[2], abs=1e-6 * law.P_max_nN)  # f = -dW/dz
     tip_force(m, eff, st, 40.0)  # the tangent: P'(u) e_z (x) e_z (eq. 31), by Warp's adjoint
-    rows = [(b, c, [a.numpy()[0].copy() for a in ads]) for b, c, ads in eff.stencils()[0].jacobian_rows(st)]
-    J = np.array([r[2][0] for r in rows])  # d f / d x for the tip
+    J = -eff.stencils()[0].local_stiffness(st).numpy()[:3]  # d f / d x for the tip (K = -J)
     assert J[2, 2] == pytest.approx(-law.attached(40.0)[1], rel=1e-9)
     assert np.abs(J - np.diag([0, 0, J[2, 2]])).max() == 0.0
 

@@ -9,8 +9,9 @@ that vanishes at rest is not static. ``constant`` -- its forces do not depend on
 relaxation evaluates them once per solve instead of once per iteration.
 
 Most effects are sums of local energy terms (``Stencil``): one ``wp.func`` returns each term's
-energy and forces; the forces kernel, the energy, and (by Warp's adjoint) the exact local
-Jacobians for Newton's tangent and the relaxation's Gershgorin masses all derive from it.
+energy and forces; the forces kernel, the energy, and (by Warp's adjoint, one fused launch per
+stencil: ``kernels.stencils``) the exact stiffness blocks for Newton's tangent and the
+relaxation's Gershgorin masses all derive from it.
 """
 from __future__ import annotations
 
@@ -23,16 +24,19 @@ from ..kernels.stencils import SHAPES, stencil_kernels
 class Stencil:
     """Local energy terms of one shape ('edge', 'hinge', 'node') on ``items`` (edge, hinge or node
     indices), evaluated by ``func(params, s, ...)``. ``columns``: the local blocks whose columns the
-    tangent keeps (None = all; an effect with an approximate tangent drops some)."""
+    tangent keeps (None = all; an effect with an approximate tangent drops some). ``opposite``:
+    local blocks (r, r2) whose forces func returns as exact opposites for every state (internal
+    forces), so that the tangent computes r's rows only and negates them for r2."""
 
-    def __init__(self, model, shape: str, func, params, items, columns=None, state_fields=None):
+    def __init__(self, model, shape: str, func, params, items, columns=None, state_fields=None, opposite=None):
         self.model = model
         self.state_fields = dict(state_fields or {})  # params field -> State.aux key, bound per launch
         self.shape = shape
         self.params = params
         self.items = wp.array(np.asarray(items, dtype=np.int32), dtype=wp.int32, device=model.device)
         self.n = len(self.items)
-        self.k = stencil_kernels(shape, func, params._cls, model.dtype)
+        self.k = stencil_kernels(shape, func, params._cls, model.dtype,
+                                 None if opposite is None else tuple(int(b) for b in opposite))
         self.frame_blocks = SHAPES[shape]
         self.columns = columns
         self._work = None
@@ -52,17 +56,25 @@ class Stencil:
     def _workspace(self):
         if self._work is None:
             t, dev, n = self.model.types, self.model.device, max(self.n, 1)
+            nb = len(self.frame_blocks)
 
-            def z(dtype):
-                return wp.zeros(n, dtype=dtype, device=dev)
+            def z(dtype, size=n):
+                return wp.zeros(size, dtype=dtype, device=dev)
 
             dof = wp.zeros((n, 3), dtype=wp.int32, device=dev)
             if self.n:
                 wp.launch(self.k.dofs, dim=self.n, inputs=[self.model.topology, self.items, dof], device=dev)
+            rows = n * self.k.rows
             self._work = {
                 "d": [z(t.vec3) for _ in range(3)], "W": z(self.model.dtype), "g": [z(t.vec3) for _ in range(3)],
-                "ad": [z(t.vec3) for _ in range(3)], "aW": z(self.model.dtype), "ag": [z(t.vec3) for _ in range(3)],
-                "dof": dof, "dof_host": dof.numpy()[: self.n, : len(self.frame_blocks)],
+                "dof": dof, "dof_host": dof.numpy()[: self.n, :nb],
+                # the fused stiffness launch: its outputs, their adjoint seed (-1: K = -J) and the
+                # slot map of the terms' own blocks (term s, block (r, b) -> (s nb + r) nb + b)
+                "rows": z(self.model.dtype, rows), "seed": wp.full(rows, -1.0, dtype=self.model.dtype, device=dev),
+                "own_slot": wp.array(np.arange(n * nb * nb, dtype=np.int32).reshape(n, nb * nb), dtype=wp.int32,
+                                     device=dev),
+                "own_zero": z(t.vec3, 3 * n * nb * nb),
+                "adj_structs": (self.model.topology._cls(), self.params._cls()),
             }
         return self._work
 
@@ -79,34 +91,34 @@ class Stencil:
         wp.launch(self.k.local, dim=self.n, inputs=inputs, outputs=outputs, device=self.model.device)
         return outputs[0].numpy()[: self.n].astype(np.float64)
 
-    def jacobian_rows(self, state, exact: bool = False):
-        """Yield (block, comp, [ad0, ad1, ad2]) per local force component: ad_b[s] holds
-        d(force of block, comp)/d(perturbation of block b) for every term s (device arrays).
-        The blocks not in ``columns`` are zeroed (an effect's approximate tangent) unless ``exact``."""
+    def launch_stiffness(self, state, slot, zero, out, exact: bool = False) -> None:
+        """Add every term's stiffness blocks K_rb = -d(force of local block r)/d(perturbation of
+        local block b) (nN/nm, nN/rad = aJ/nm, aJ/rad; 3x3, spatial components) into ``out``, in
+        one adjoint launch: block (r, b) of term s goes to block ``slot[s, r nb + b]`` of ``out``
+        (a vec3 array holding row c of block k at 3 k + c; ``zero``: a zero array of its size).
+        The columns of blocks not in ``columns`` are left out (an effect's approximate tangent)
+        unless ``exact``."""
         if not self.n:
             return
+        self.bind(state)
         w = self._workspace()
-        inputs, outputs = self._local_args(state)
-        dev = self.model.device
-        wp.launch(self.k.local, dim=self.n, inputs=inputs, outputs=outputs, device=dev)
-        t = self.model.types
-        adj_in = [self.model.topology._cls(), self.params._cls(), None, None, None, *w["ad"]]
-        keep = range(len(self.frame_blocks)) if self.columns is None or exact else self.columns
-        for block in range(len(self.frame_blocks)):
-            for comp in range(3):
-                for a in w["ag"]:
-                    a.zero_()
-                seed = [0.0, 0.0, 0.0]
-                seed[comp] = 1.0
-                w["ag"][block].fill_(t.vec3(*seed))
-                for a in w["ad"]:
-                    a.zero_()
-                wp.launch(self.k.local, dim=self.n, inputs=inputs, outputs=outputs, adj_inputs=adj_in,
-                          adj_outputs=[w["aW"], *w["ag"]], adjoint=True, device=dev)
-                for b in range(len(self.frame_blocks)):
-                    if b not in keep:
-                        w["ad"][b].zero_()
-                yield block, comp, w["ad"]
+        nb = len(self.frame_blocks)
+        keep = [1.0 if (self.columns is None or exact or b in self.columns) else 0.0 for b in range(nb)]
+        keep = self.model.types.vec3(*(keep + [0.0] * (3 - nb)))
+        topo_adj, params_adj = w["adj_structs"]
+        wp.launch(self.k.stiffness, dim=self.n * self.k.rows, device=self.model.device,
+                  inputs=[self.model.topology, self.params, self.items, state.x, state.q, keep, slot, zero],
+                  outputs=[w["rows"]],
+                  adj_inputs=[topo_adj, params_adj, None, None, None, self.model.types.vec3(), None, out],
+                  adj_outputs=[w["seed"]], adjoint=True)
+
+    def local_stiffness(self, state, exact: bool = False):
+        """Every term's own stiffness blocks (see ``launch_stiffness``), a device vec3 array: row c of
+        block (r, b) of term s at 3 ((s nb + r) nb + b) + c."""
+        w = self._workspace()
+        out = wp.zeros_like(w["own_zero"])
+        self.launch_stiffness(state, w["own_slot"], w["own_zero"], out, exact)
+        return out
 
 
 class Effect:

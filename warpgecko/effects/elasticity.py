@@ -16,9 +16,9 @@ class Elasticity(Effect):
         super().__init__(model)
         self._rod = rod(model.dtype)
         p = model.rod_params
-        self._stencils = [
-            Stencil(model, "edge", self._rod.stretch_shear, p, np.arange(model.n_edges)),
-            Stencil(model, "hinge", self._rod.bend_twist, p, np.arange(model.n_hinges)),
+        self._stencils = [  # f_j = -f_i and tau_b = -tau_a: the tangent computes one of each pair
+            Stencil(model, "edge", self._rod.stretch_shear, p, np.arange(model.n_edges), opposite=(0, 1)),
+            Stencil(model, "hinge", self._rod.bend_twist, p, np.arange(model.n_hinges), opposite=(0, 1)),
         ]
 
     def stencils(self) -> list[Stencil]:

@@ -13,11 +13,11 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import scipy.sparse.linalg as spla
 import warp as wp
 
 from .. import so3
 from ..validation import choice, positive
+from .linear import LinearSolver
 from .result import SolveResult
 from .tangent import stiffness
 
@@ -39,6 +39,7 @@ class Newton:
         node_dofs = np.repeat(scene.node_free.astype(bool), 3)
         frame_dofs = np.repeat(scene.frame_free.astype(bool), 3)
         self.free = np.flatnonzero(np.concatenate([node_dofs, frame_dofs]))
+        self._linear = LinearSolver(scene)
 
     def _forces(self, state, control):
         f, tau = self.scene.evaluate_forces(state, control)
@@ -90,12 +91,9 @@ class Newton:
         return best[1], best[2], best[3]
 
     def _step(self, K, rhs):
-        """Solve K dq = rhs on the free DOFs; None if the tangent is singular."""
-        try:
-            dq = spla.spsolve(K[self.free][:, self.free].tocsc(), rhs)
-        except RuntimeError:
-            return None
-        return dq if np.all(np.isfinite(dq)) else None
+        """Solve K dq = rhs on the free DOFs (``solvers.linear``: O(n) tree elimination, or SuperLU);
+        None if the tangent is singular."""
+        return self._linear.solve(K, rhs)
 
     def _split(self, full):
         m = self.scene.model
@@ -123,7 +121,7 @@ class Newton:
             g, _ = self._forces(st, control)
             K = stiffness(sc, st, self.exact)
             fixed = np.setdiff1d(np.arange(m.n_dofs), self.free)
-            dq = self._step(K, g[self.free] - K[self.free][:, fixed] @ dc[fixed])
+            dq = self._step(K, g[self.free] - K.tocsr()[self.free][:, fixed] @ dc[fixed])
             full = dc.copy()
             if dq is not None:
                 full[self.free] = dq

@@ -1,9 +1,14 @@
 """The tangent of a scene's static equations, from the stencils' exact local Jacobians.
 
 Global DOF numbering: node n, component c -> 3 n + c; frame k -> 3 N + 3 k + c (spatial spins).
-K = -d(generalized force)/d(DOF) (nN/nm, nN/rad, aJ/nm, aJ/rad).
+Its DOF groups (3 DOFs each): node n -> group n, frame k -> group N + k.
+K = -d(generalized force)/d(DOF) (nN/nm, nN/rad, aJ/nm, aJ/rad), block-sparse in 3x3 blocks of
+groups: the blocks that any static stencil term touches (``TangentPattern``). Each stencil writes
+all its terms' blocks into that layout in one launch (``Stencil.launch_stiffness``).
 """
 from __future__ import annotations
+
+import weakref
 
 import numpy as np
 import scipy.sparse as sp
@@ -12,57 +17,101 @@ import warp as wp
 from ..kernels.relaxation import relaxation
 
 
-def _global(model, items, is_frame):
-    return 3 * (model.n_nodes + items) if is_frame else 3 * items
+class TangentPattern:
+    """Block-sparse structure of the tangent of ``scene``'s static stencils (3x3 blocks, BSR order:
+    by block row, then block column) and, per stencil, the slot of each term's local block (r, b)
+    (a device int32 array (n, nb nb))."""
+
+    def __init__(self, scene):
+        m = scene.model
+        self.scene_stencils = _static_stencils(scene)
+        self.n_groups = m.n_nodes + m.n_frames
+        keys = []
+        for st in self.scene_stencils:
+            group = st._workspace()["dof_host"] + m.n_nodes * np.asarray(st.frame_blocks, dtype=np.int64)
+            nb = group.shape[1]
+            rows = np.repeat(group, nb, axis=1)  # column r nb + b holds the row group of block r
+            cols = np.tile(group, (1, nb))  # ... and the column group of block b
+            keys.append((rows.astype(np.int64) * self.n_groups + cols).ravel())
+        allk = np.unique(np.concatenate(keys)) if keys else np.zeros(0, dtype=np.int64)
+        self.keys = allk  # row group * n_groups + column group, sorted
+        self.block_rows = allk // self.n_groups
+        self.block_cols = allk % self.n_groups
+        self.indices = self.block_cols.astype(np.int32)
+        self.indptr = np.searchsorted(self.block_rows, np.arange(self.n_groups + 1)).astype(np.int32)
+        self.n_blocks = len(allk)
+        dev = m.device
+        self.slots = [wp.array(np.searchsorted(allk, k).astype(np.int32).reshape(st.n, -1), dtype=wp.int32, device=dev)
+                      for st, k in zip(self.scene_stencils, keys)]
+        self.zero = wp.zeros(max(3 * self.n_blocks, 1), dtype=m.types.vec3, device=dev)
+        self.shape = (m.n_dofs, m.n_dofs)
+
+    def slots_of(self, row_groups, col_groups) -> np.ndarray:
+        """Slots of the blocks (row_groups, col_groups) (arrays), -1 where no stencil touches one
+        or a group is negative."""
+        r, c = np.asarray(row_groups, dtype=np.int64), np.asarray(col_groups, dtype=np.int64)
+        out = np.full(r.shape, -1, dtype=np.int32)
+        if not self.n_blocks:
+            return out
+        key = r * self.n_groups + c
+        k = np.minimum(np.searchsorted(self.keys, key), self.n_blocks - 1)
+        hit = (r >= 0) & (c >= 0) & (self.keys[k] == key)
+        out[hit] = k[hit]
+        return out
+
+    def assemble(self, state, exact: bool = False) -> wp.array:
+        """The blocks of K at ``state`` (a new device vec3 array, row c of slot k at 3 k + c)."""
+        out = wp.zeros_like(self.zero)
+        for st, slot in zip(self.scene_stencils, self.slots):
+            st.launch_stiffness(state, slot, self.zero, out, exact)
+        return out
+
+    def matrix(self, blocks: wp.array) -> sp.bsr_matrix:
+        """``blocks`` as a scipy BSR matrix (n_dofs x n_dofs; on the CPU it shares their memory)."""
+        data = blocks.numpy()[: 3 * self.n_blocks].reshape(self.n_blocks, 3, 3).astype(np.float64, copy=False)
+        return sp.bsr_matrix((data, self.indices, self.indptr), shape=self.shape, blocksize=(3, 3))
 
 
-def stiffness(scene, state, exact: bool = False) -> sp.csr_matrix:
-    """Sparse tangent K (n_dofs x n_dofs) at ``state`` of all static effects: each effect's own
-    (possibly approximate) tangent, or with ``exact`` the full Jacobian of every stencil."""
-    m = scene.model
-    rows, cols, vals = [], [], []
-    for e in scene.effects:
-        if not e.static:
-            continue
-        for st in e.stencils():
-            if not st.n:
-                continue
-            dofs = st._workspace()["dof_host"]
-            fb = st.frame_blocks
-            base = [_global(m, dofs[:, b], fb[b]) for b in range(len(fb))]
-            for block, comp, ads in st.jacobian_rows(state, exact):
-                r = base[block] + comp
-                for b in range(len(fb)):
-                    J = ads[b].numpy()[: st.n].astype(np.float64)
-                    rows.append(np.repeat(r, 3))
-                    cols.append((base[b][:, None] + np.arange(3)).ravel())
-                    vals.append(-J.ravel())
-    n = m.n_dofs
-    if not rows:
-        return sp.csr_matrix((n, n))
-    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+_patterns: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _static_stencils(scene) -> list:
+    return [st for e in scene.effects if e.static for st in e.stencils() if st.n]
+
+
+def tangent_pattern(scene) -> TangentPattern:
+    """The scene's ``TangentPattern``, built once (again if its static stencils changed)."""
+    pat = _patterns.get(scene)
+    current = _static_stencils(scene)
+    same = pat is not None and len(pat.scene_stencils) == len(current)
+    if not (same and all(a is b for a, b in zip(pat.scene_stencils, current))):
+        pat = _patterns[scene] = TangentPattern(scene)
+    return pat
+
+
+def stiffness(scene, state, exact: bool = False) -> sp.bsr_matrix:
+    """Sparse tangent K (n_dofs x n_dofs, 3x3 blocks) at ``state`` of all static effects: each
+    effect's own (possibly approximate) tangent, or with ``exact`` the full Jacobian of every
+    stencil. One stiffness launch per stencil (``TangentPattern.assemble``)."""
+    pat = tangent_pattern(scene)
+    return pat.matrix(pat.assemble(state, exact))
 
 
 def gershgorin_masses(scene, state, node_mass, frame_mass, safety: float, dt: float = 1.0) -> None:
     """Fictitious masses m_i = safety dt^2/4 * (scaled absolute row sum of K), on the device.
 
-    Rotations are measured as l theta (l: the frame's length scale), which balances the
-    translation-rotation coupling terms of the row sums (see kernels.stencils.add_row_abs)."""
+    The row sums add the absolute values of each stencil term's own blocks (an upper bound of the
+    assembled K's). Rotations are measured as l theta (l: the frame's length scale), which balances
+    the translation-rotation coupling terms of the row sums (see kernels.stencils.add_row_abs)."""
     m = scene.model
     t, dev = m.types, m.device
     node_rows = wp.zeros(m.n_nodes, dtype=t.vec3, device=dev)
     frame_rows = wp.zeros(m.n_frames, dtype=t.vec3, device=dev)
-    for e in scene.effects:
-        if not e.static:
-            continue
-        for st in e.stencils():
-            if not st.n:
-                continue
-            dof = st._workspace()["dof"]
-            fb = wp.vec3i(*(list(int(b) for b in st.frame_blocks) + [0, 0, 0])[:3])
-            for block, comp, ads in st.jacobian_rows(state):
-                wp.launch(st.k.add_row_abs, dim=st.n, device=dev,
-                          inputs=[ads[0], ads[1], ads[2], dof, fb, block, comp, m.frame_length, node_rows, frame_rows])
+    for st in _static_stencils(scene):
+        dof = st._workspace()["dof"]
+        fb = wp.vec3i(*(list(int(b) for b in st.frame_blocks) + [0, 0, 0])[:3])
+        wp.launch(st.k.add_row_abs, dim=st.n * 3 * len(st.frame_blocks), device=dev,
+                  inputs=[st.local_stiffness(state), st.n, dof, fb, m.frame_length, node_rows, frame_rows])
     nr, fr = node_rows.numpy().max(initial=0.0), frame_rows.numpy().max(initial=0.0)
     factor = safety * dt * dt / 4.0
     tiny = float(np.finfo(t.np).tiny)

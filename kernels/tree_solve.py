@@ -1,0 +1,221 @@
+"""Exact block elimination of a tangent whose block graph is a forest (``solvers.linear``).
+
+The DOF groups (3 DOFs: a node's translations or a frame's spins) are gathered into *supernodes*
+of at most two groups (an edge's frame with the node it leads to), so that the coupling graph of
+the supernodes of a tree-shaped rod network is a forest. Every supernode e has a 6x6 diagonal
+block K_ee (an absent or clamped group: identity there, zero couplings, zero right-hand side) and,
+except a root, blocks K_ep, K_pe with its parent p. Elimination from the leaves to the roots
+(block Gaussian elimination in that order creates no fill-in on a forest):
+
+    D_e = K_ee - sum_children c U_c,        b'_e = b_e - sum_c u_c,
+    y_e = D_e^-1 b'_e,   G_e = D_e^-1 K_ep,  U_e = K_pe G_e,   u_e = K_pe y_e,
+
+then from the roots to the leaves x_e = y_e - G_e x_p. det K = prod_e det D_e.
+
+The forest is cut into *chains* (a path whose inner supernodes have one child each), and chains
+into levels (a chain's parent chain sits one level up). One thread runs one chain serially; one
+launch runs all chains of a level over all copies of a batch (a cantilever: one launch per sweep;
+a seta: one per branching level).
+
+Each D_e is factored by Gaussian elimination with partial pivoting. A pivot whose magnitude is
+not above ``tiny`` times the largest magnitude in its column of K_ee (before the children's
+updates) flags the supernode as singular (``ok`` = 0): the caller must not use the solution.
+``backward_error`` measures the solution against the blocks it solved: per DOF group row,
+max_c |K x - b|_c / (|K| |x| + |b|)_c (Oettli-Prager, independent of the DOFs' units).
+"""
+
+import functools
+from types import SimpleNamespace
+
+import warp as wp
+
+from .precision import module_name, types
+
+
+@functools.cache
+def tree_solve(dtype) -> SimpleNamespace:
+    t = types(dtype)
+    vec3 = t.vec3
+    vec6 = wp.types.vector(6, dtype)
+    mat66 = wp.types.matrix((6, 6), dtype)
+    mat67 = wp.types.matrix((6, 7), dtype)
+    kernel = wp.kernel(enable_backward=False, module=module_name(__name__, dtype))
+
+    @wp.struct
+    class Forest:
+        groups: wp.array2d(dtype=wp.int32)  # [supernode, 2]: its DOF groups, -1 if none (absent or clamped)
+        parent: wp.array(dtype=wp.int32)  # -1 for a root
+        child_start: wp.array(dtype=wp.int32)  # children of e: child[child_start[e]:child_start[e + 1]]
+        child: wp.array(dtype=wp.int32)
+        diag: wp.array2d(dtype=wp.int32)  # [e, 2a + b]: slot of block (groups[e, a], groups[e, b]), -1 none
+        up: wp.array2d(dtype=wp.int32)  # [e, 2a + b]: slot of (groups[e, a], groups[parent, b])
+        down: wp.array2d(dtype=wp.int32)  # [e, 2a + b]: slot of (groups[parent, a], groups[e, b])
+        chain_start: wp.array(dtype=wp.int32)  # chain c: members[chain_start[c]:chain_start[c + 1]], leaf end first
+        members: wp.array(dtype=wp.int32)
+        level_chains: wp.array(dtype=wp.int32)  # the chains, ordered by level
+
+    @wp.func
+    def gather(blocks: wp.array(dtype=vec3), slots: wp.array2d(dtype=wp.int32), e: int):
+        """The 6x6 block of four 3x3 slots (row i of slot k at blocks[3 k + i]; no slot: zeros)."""
+        M = mat66()
+        for a in range(2):
+            for b in range(2):
+                k = slots[e, 2 * a + b]
+                if k >= 0:
+                    for i in range(3):
+                        r = blocks[3 * k + i]
+                        for j in range(3):
+                            M[3 * a + i, 3 * b + j] = r[j]
+        return M
+
+    @wp.func
+    def eliminate(D: mat66, R: mat67, tiny: dtype, scale: vec6):
+        """D^-1 R by Gaussian elimination with partial pivoting; ok = 0 if a pivot is not above
+        tiny * scale[column]; the sign of det D. (Every loop has constant bounds, so that Warp
+        unrolls it and all indices are constants.)"""
+        ok = int(1)
+        sign = int(1)
+        for k in range(6):
+            p = k
+            best = wp.abs(D[k, k])
+            for i in range(6):
+                if i > k:
+                    v = wp.abs(D[i, k])
+                    if v > best:
+                        best = v
+                        p = i
+            if best > tiny * scale[k]:
+                pass
+            else:
+                ok = 0
+            if p != k:
+                sign = -sign
+                for i in range(6):
+                    if i == p:
+                        for j in range(6):
+                            tmp = D[k, j]
+                            D[k, j] = D[i, j]
+                            D[i, j] = tmp
+                        for j in range(7):
+                            tmp = R[k, j]
+                            R[k, j] = R[i, j]
+                            R[i, j] = tmp
+            piv = D[k, k]
+            if piv < dtype(0.0):
+                sign = -sign
+            inv = dtype(1.0) / piv
+            for i in range(6):
+                if i > k:
+                    f = D[i, k] * inv
+                    for j in range(6):
+                        if j > k:
+                            D[i, j] = D[i, j] - f * D[k, j]
+                    for j in range(7):
+                        R[i, j] = R[i, j] - f * R[k, j]
+        for kk in range(6):
+            k = 5 - kk
+            inv = dtype(1.0) / D[k, k]
+            for j in range(7):
+                acc = R[k, j]
+                for i in range(6):
+                    if i > k:
+                        acc = acc - D[k, i] * R[i, j]
+                R[k, j] = acc * inv
+        return R, ok, sign
+
+    @kernel
+    def factor(f: Forest, blocks: wp.array(dtype=vec3), rhs: wp.array(dtype=vec3), first: int, tiny: dtype,
+               G: wp.array(dtype=mat66), y: wp.array(dtype=vec6), U: wp.array(dtype=mat66), u: wp.array(dtype=vec6),
+               ok: wp.array(dtype=wp.int32), sign: wp.array(dtype=wp.int32)):
+        """Eliminate the chains level_chains[first + tid], leaf end first."""
+        c = f.level_chains[first + wp.tid()]
+        for m in range(f.chain_start[c], f.chain_start[c + 1]):
+            e = f.members[m]
+            D = gather(blocks, f.diag, e)
+            b = vec6()
+            for a in range(2):
+                g = f.groups[e, a]
+                if g >= 0:
+                    r = rhs[g]
+                    for i in range(3):
+                        b[3 * a + i] = r[i]
+                else:
+                    for i in range(3):
+                        D[3 * a + i, 3 * a + i] = dtype(1.0)
+            scale = vec6()
+            for j in range(6):
+                for i in range(6):
+                    scale[j] = wp.max(scale[j], wp.abs(D[i, j]))
+            for k in range(f.child_start[e], f.child_start[e + 1]):
+                ch = f.child[k]
+                D = D - U[ch]
+                b = b - u[ch]
+            p = f.parent[e]
+            R = mat67()
+            if p >= 0:
+                Kep = gather(blocks, f.up, e)
+                for i in range(6):
+                    for j in range(6):
+                        R[i, j] = Kep[i, j]
+            for i in range(6):
+                R[i, 6] = b[i]
+            R, good, sg = eliminate(D, R, tiny, scale)
+            Ge = mat66()
+            ye = vec6()
+            for i in range(6):
+                ye[i] = R[i, 6]
+                for j in range(6):
+                    Ge[i, j] = R[i, j]
+            G[e] = Ge
+            y[e] = ye
+            ok[e] = good
+            sign[e] = sg
+            if p >= 0:
+                Kpe = gather(blocks, f.down, e)
+                U[e] = Kpe @ Ge
+                u[e] = Kpe @ ye
+
+    @kernel
+    def back(f: Forest, first: int, G: wp.array(dtype=mat66), y: wp.array(dtype=vec6), xs: wp.array(dtype=vec6),
+             x: wp.array(dtype=vec3)):
+        """Substitute along the chains level_chains[first + tid], root end first; x per DOF group."""
+        c = f.level_chains[first + wp.tid()]
+        lo = f.chain_start[c]
+        for mm in range(f.chain_start[c + 1] - lo):
+            e = f.members[f.chain_start[c + 1] - 1 - mm]
+            v = y[e]
+            p = f.parent[e]
+            if p >= 0:
+                v = v - G[e] @ xs[p]
+            xs[e] = v
+            for a in range(2):
+                g = f.groups[e, a]
+                if g >= 0:
+                    x[g] = vec3(v[3 * a], v[3 * a + 1], v[3 * a + 2])
+
+    @kernel
+    def backward_error(indptr: wp.array(dtype=wp.int32), indices: wp.array(dtype=wp.int32),
+                       blocks: wp.array(dtype=vec3), x: wp.array(dtype=vec3), rhs: wp.array(dtype=vec3),
+                       free: wp.array(dtype=wp.int32), out: wp.array(dtype=dtype)):
+        """Componentwise backward error of block row g (3x3 blocks in BSR order; 0 if not free)."""
+        g = wp.tid()
+        worst = dtype(0.0)
+        if free[g] != 0:
+            r = -rhs[g]
+            bound = wp.abs(rhs[g])
+            for k in range(indptr[g], indptr[g + 1]):
+                xc = x[indices[k]]
+                for i in range(3):
+                    row = blocks[3 * k + i]
+                    r[i] = r[i] + wp.dot(row, xc)
+                    bound[i] = bound[i] + wp.dot(wp.abs(row), wp.abs(xc))
+            for i in range(3):
+                if wp.abs(r[i]) > dtype(0.0):
+                    if bound[i] > dtype(0.0):
+                        worst = wp.max(worst, wp.abs(r[i]) / bound[i])
+                    else:
+                        worst = dtype(1.0e300)
+        out[g] = worst
+
+    return SimpleNamespace(Forest=Forest, factor=factor, back=back, backward_error=backward_error, vec6=vec6,
+                           mat66=mat66)

@@ -1,0 +1,262 @@
+"""Linear solves with a scene's tangent: K_ff dq_f = rhs on the free DOFs (clamped DOFs removed).
+
+``TreeSolver``: exact block elimination in O(n) for networks whose rods form trees (every
+spatula and seta; ``kernels.tree_solve``): an edge's frame and the node it leads to, away from
+the clamp, make one 6-DOF supernode, and on a tree of rods the supernodes' coupling graph is a
+forest, which elimination from the leaves to the clamp keeps free of fill-in. Each pivot is
+checked; a singular block is reported, never used.
+
+``LinearSolver``: what Newton calls. The tree elimination where the network allows it, with the
+solution accepted only if every pivot passed and its componentwise backward error
+max_i |K_ff dq - rhs|_i / (|K_ff| |dq| + |rhs|)_i (Oettli-Prager: independent of the DOFs'
+units) is at most ``BACKWARD_ERROR``; otherwise (loops in the network, a rejected pivot, or a
+matrix not in the scene's tangent layout) scipy's sparse LU (SuperLU, partial pivoting), the
+reference. A singular tangent gives None.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse import csgraph
+import scipy.sparse.linalg as spla
+import warp as wp
+
+from ..kernels.tree_solve import tree_solve
+from .tangent import tangent_pattern
+
+#: accepted componentwise backward error of a tree solve (measured on the tests' tangents: tree
+#: ~1e-15, SuperLU 1e-14 to 6e-12)
+BACKWARD_ERROR = 1e-10
+#: a pivot is singular if not above this many machine epsilons of its column in K_ee
+PIVOT_EPS = 1e3
+
+
+@dataclass
+class TreeSolution:
+    """x: the solution over all DOFs (n_dofs; 0 on clamped ones); per copy: ok, every pivot
+    passed; det_sign, the sign of det K_ff (the copy's block of the free DOFs); backward_error,
+    max_i |K_ff x - b|_i / (|K_ff| |x| + |b|)_i."""
+
+    x: np.ndarray
+    ok: np.ndarray
+    det_sign: np.ndarray
+    backward_error: np.ndarray
+
+
+class NotATree(ValueError):
+    """The scene's coupling graph has a loop: block elimination would fill in."""
+
+
+class TreeSolver:
+    """Block elimination for ``scene``'s tangents in the layout of ``solvers.tangent``; raises
+    ``NotATree`` if the network's edges or the stencils' couplings close a loop."""
+
+    def __init__(self, scene):
+        self.scene, m = scene, scene.model
+        self.pattern = pat = tangent_pattern(scene)
+        groups = _supernodes(m, scene.node_free, scene.frame_free)
+        S = len(groups)
+        sn_of = np.full(pat.n_groups, -1, dtype=np.int64)
+        for a in range(2):
+            g = groups[:, a]
+            sn_of[g[g >= 0]] = np.flatnonzero(g >= 0)
+        parent, order = _forest(sn_of, pat.block_rows, pat.block_cols, S)
+        children = [[] for _ in range(S)]
+        for e in order:
+            if parent[e] >= 0:
+                children[parent[e]].append(e)
+        chains, levels = _chains(order, parent, children)
+        self.n_supernodes, self.n_chains = S, len(chains)
+        self.level_sizes = [len(lv) for lv in levels]
+        level_chains = np.array([c for lv in levels for c in lv], dtype=np.int32)
+        self.level_first = np.concatenate([[0], np.cumsum(self.level_sizes)[:-1]]).astype(int)
+        members = np.array([e for ch in chains for e in ch], dtype=np.int32)
+        chain_start = np.concatenate([[0], np.cumsum([len(ch) for ch in chains])]).astype(np.int32)
+        child = np.array([c for cs in children for c in cs], dtype=np.int32)
+        child_start = np.concatenate([[0], np.cumsum([len(cs) for cs in children])]).astype(np.int32)
+        pg = np.where(parent[:, None] >= 0, groups[np.maximum(parent, 0)], -1)
+        ab = [(a, b) for a in range(2) for b in range(2)]
+        diag = np.stack([pat.slots_of(groups[:, a], groups[:, b]) for a, b in ab], axis=1)
+        up = np.stack([pat.slots_of(groups[:, a], pg[:, b]) for a, b in ab], axis=1)
+        down = np.stack([pat.slots_of(pg[:, a], groups[:, b]) for a, b in ab], axis=1)
+        self.copy_of = np.concatenate([m.host["node_copy"], m.host["frame_copy"]])[groups[:, 0]]  # per supernode
+        self._node_start = np.array([sl.start for sl in m.copy_slices("node")])
+        self._frame_start = np.array([sl.start for sl in m.copy_slices("frame")])
+        dev, t = m.device, m.types
+        self._k = K = tree_solve(m.dtype)
+        f = K.Forest()
+
+        def i32(a):
+            return wp.array(np.ascontiguousarray(a, dtype=np.int32), dtype=wp.int32, device=dev)
+
+        f.groups, f.parent, f.child_start, f.child = i32(groups), i32(parent), i32(child_start), i32(child)
+        f.diag, f.up, f.down = i32(diag), i32(up), i32(down)
+        f.chain_start, f.members, f.level_chains = i32(chain_start), i32(members), i32(level_chains)
+        self.forest = f
+        n = max(S, 1)
+        self._G, self._U = wp.zeros(n, dtype=K.mat66, device=dev), wp.zeros(n, dtype=K.mat66, device=dev)
+        self._y, self._u, self._xs = (wp.zeros(n, dtype=K.vec6, device=dev) for _ in range(3))
+        self._ok, self._sign = wp.zeros(n, dtype=wp.int32, device=dev), wp.zeros(n, dtype=wp.int32, device=dev)
+        self._rhs = wp.zeros(pat.n_groups, dtype=t.vec3, device=dev)
+        self._x = wp.zeros(pat.n_groups, dtype=t.vec3, device=dev)
+        self._indptr, self._indices = i32(pat.indptr), i32(pat.indices)
+        self._group_free = i32(np.concatenate([scene.node_free, scene.frame_free]))
+        self._error = wp.zeros(pat.n_groups, dtype=m.dtype, device=dev)
+        self.tiny = m.dtype(PIVOT_EPS * float(np.finfo(t.np).eps))
+
+    def solve(self, blocks: wp.array, rhs: np.ndarray) -> TreeSolution:
+        """Solve K_ff x_f = rhs_f for every copy: ``blocks`` as ``TangentPattern.assemble`` returns
+        them, ``rhs`` over all DOFs (n_dofs; its clamped entries are ignored)."""
+        m, K, f, dev = self.scene.model, self._k, self.forest, self.scene.model.device
+        self._rhs.assign(np.asarray(rhs, dtype=m.types.np).reshape(-1, 3))
+        self._x.zero_()
+        for lv in reversed(range(len(self.level_sizes))):
+            wp.launch(K.factor, dim=self.level_sizes[lv], device=dev,
+                      inputs=[f, blocks, self._rhs, int(self.level_first[lv]), self.tiny],
+                      outputs=[self._G, self._y, self._U, self._u, self._ok, self._sign])
+        for lv in range(len(self.level_sizes)):
+            wp.launch(K.back, dim=self.level_sizes[lv], device=dev,
+                      inputs=[f, int(self.level_first[lv]), self._G, self._y], outputs=[self._xs, self._x])
+        wp.launch(K.backward_error, dim=self.pattern.n_groups, device=dev,
+                  inputs=[self._indptr, self._indices, blocks, self._x, self._rhs, self._group_free],
+                  outputs=[self._error])
+        B, S = m.n_copies, self.n_supernodes
+        ok = np.bincount(self.copy_of, weights=self._ok.numpy()[:S] == 0, minlength=B) == 0
+        sign = 1 - 2 * (np.bincount(self.copy_of, weights=self._sign.numpy()[:S] < 0, minlength=B) % 2)
+        err = self._error.numpy()
+        N = m.n_nodes
+        error = np.maximum(np.maximum.reduceat(err[:N], self._node_start),
+                           np.maximum.reduceat(err[N:], self._frame_start))
+        return TreeSolution(self._x.numpy().astype(np.float64).ravel(), ok, sign.astype(np.int64), error)
+
+
+class LinearSolver:
+    """K_ff dq_f = rhs for the tangents of ``scene`` (see the module docstring). ``method``:
+    'tree' or 'sparse LU' (the network has loops)."""
+
+    def __init__(self, scene):
+        self.scene = scene
+        self.free = np.flatnonzero(np.concatenate([np.repeat(scene.node_free.astype(bool), 3),
+                                                   np.repeat(scene.frame_free.astype(bool), 3)]))
+        try:
+            self.tree = TreeSolver(scene)
+        except NotATree:
+            self.tree = None
+        self.method = "tree" if self.tree is not None else "sparse LU"
+        self.fallbacks = 0  # tree solves refused (a pivot or the backward error) and done by SuperLU
+
+    def _in_layout(self, K) -> bool:
+        pat = self.tree.pattern
+        return (isinstance(K, sp.bsr_matrix) and K.blocksize == (3, 3) and K.shape == pat.shape
+                and K.indptr.shape == pat.indptr.shape and K.indices.shape == pat.indices.shape
+                and np.array_equal(K.indptr, pat.indptr) and np.array_equal(K.indices, pat.indices))
+
+    def solve(self, K, rhs: np.ndarray) -> np.ndarray | None:
+        """dq_f with K_ff dq_f = rhs (``K``: the full tangent, n_dofs x n_dofs, as
+        ``solvers.tangent.stiffness`` returns it; ``rhs`` on the free DOFs); None if singular."""
+        if self.tree is not None and self._in_layout(K):
+            dq = self._tree_solve(K, rhs)
+            if dq is not None:
+                return dq
+            self.fallbacks += 1
+        try:
+            dq = spla.spsolve(sp.csr_matrix(K)[self.free][:, self.free].tocsc(), rhs)
+        except RuntimeError:
+            return None
+        return dq if np.all(np.isfinite(dq)) else None
+
+    def _tree_solve(self, K, rhs):
+        m = self.scene.model
+        full = np.zeros(m.n_dofs)
+        full[self.free] = rhs
+        data = np.ascontiguousarray(K.data, dtype=m.types.np).reshape(-1, 3)
+        blocks = wp.array(data, dtype=m.types.vec3, device=m.device, copy=not wp.get_device(m.device).is_cpu)
+        sol = self.tree.solve(blocks, full)
+        x = sol.x[self.free]
+        if not (sol.ok.all() and np.all(sol.backward_error <= BACKWARD_ERROR) and np.all(np.isfinite(x))):
+            return None
+        return x
+
+
+# ---------------------------------------------------------------------- the forest of supernodes
+def _bfs_forest(n: int, a: np.ndarray, b: np.ndarray, rank: np.ndarray, what: str):
+    """Breadth-first forest of the undirected graph with n vertices and the distinct edges a-b:
+    parent of each vertex (-1 at a root) and the visiting order (parents first); each connected
+    component is rooted at its vertex of least ``rank``. Raises NotATree if the graph has a loop
+    (a forest has n - components edges)."""
+    n_comp, label = csgraph.connected_components(sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n)),
+                                                 directed=False)
+    if len(a) != n - n_comp:
+        raise NotATree(f"the {what} close a loop ({len(a)} links between {n} vertices in {n_comp} components)")
+    by = np.lexsort((rank, label))
+    roots = by[np.flatnonzero(np.r_[True, label[by][1:] != label[by][:-1]])]
+    # one search from a virtual vertex n joined to every root
+    G = sp.coo_matrix((np.ones(len(a) + len(roots)), (np.r_[a, np.full(len(roots), n)], np.r_[b, roots])),
+                      shape=(n + 1, n + 1)).tocsr()
+    order, pred = csgraph.breadth_first_order(G, n, directed=False, return_predecessors=True)
+    parent = pred[:n].astype(np.int64)
+    parent[parent == n] = -1
+    return parent, order[1:]
+
+
+def _supernodes(model, node_free, frame_free) -> np.ndarray:
+    """(S, 2) DOF groups of each supernode (node n -> group n, frame k -> N + k; -1: none),
+    clamped groups removed. Breadth first from the clamped nodes through the edges: each edge's
+    frame joins the node the edge leads to. Raises NotATree if the edges close a loop."""
+    h, N = model.host, model.n_nodes
+    ei, ej, ef = (h[k].astype(np.int64) for k in ("edge_i", "edge_j", "edge_frame"))
+    key = np.minimum(ei, ej) * N + np.maximum(ei, ej)
+    by_key = np.argsort(key)
+    if np.any(np.diff(key[by_key]) == 0):
+        raise NotATree("two edges join the same two nodes")
+    rank = np.where(node_free == 0, 0, N) + np.arange(N)  # the clamped nodes first
+    parent, order = _bfs_forest(N, ei, ej, rank, "edges")
+    child = order[parent[order] >= 0]
+    p = parent[child]
+    edge = by_key[np.searchsorted(key[by_key], np.minimum(p, child) * N + np.maximum(p, child))]
+    frame_of = np.full(N, -1, dtype=np.int64)
+    frame_of[child] = N + ef[edge]  # each edge's frame joins the node it leads to
+    paired = np.zeros(model.n_frames, dtype=bool)
+    paired[ef[edge]] = True
+    g = np.concatenate([np.column_stack([order, frame_of[order]]),
+                        np.column_stack([N + np.flatnonzero(~paired), np.full(int((~paired).sum()), -1)])])
+    free = np.concatenate([node_free, frame_free]).astype(bool)
+    g = np.where((g >= 0) & free[np.maximum(g, 0)], g, -1)
+    g[:, 0], g[:, 1] = np.where(g[:, 0] >= 0, g[:, 0], g[:, 1]), np.where(g[:, 0] >= 0, g[:, 1], -1)
+    return g[g[:, 0] >= 0]
+
+
+def _forest(sn_of, rows, cols, S):
+    """Parent of each supernode and a breadth-first order (parents first; each component rooted at
+    its first supernode), from the coupled block pairs (rows, cols) (groups); raises NotATree on a
+    loop."""
+    a, b = sn_of[rows], sn_of[cols]
+    keep = (a >= 0) & (b >= 0) & (a != b)
+    links = np.unique(np.minimum(a[keep], b[keep]) * S + np.maximum(a[keep], b[keep]))
+    return _bfs_forest(S, links // S, links % S, np.arange(S), "stencils' couplings")
+
+
+def _chains(order, parent, children):
+    """Chains (member lists, leaf end first) and levels (chain indices per level, root level 0):
+    a chain starts at a root or at a child of a supernode with several children and runs down
+    while its supernodes have exactly one child. ``order``: parents before children."""
+    chains, levels, chain_level, chain_of = [], [], [], {}
+    for h in order:
+        p = parent[h]
+        if p >= 0 and len(children[p]) == 1:
+            continue  # h continues its parent's chain
+        path = [h]
+        while len(children[path[-1]]) == 1:
+            path.append(children[path[-1]][0])
+        level = 0 if p < 0 else chain_level[chain_of[p]] + 1
+        c = len(chains)
+        chains.append(path[::-1])
+        chain_level.append(level)
+        for e in path:
+            chain_of[e] = c
+        while len(levels) <= level:
+            levels.append([])
+        levels[level].append(c)
+    return chains, levels
