@@ -144,6 +144,10 @@ class Model:
                              f"has {int(counts.min())} {item}s); got {np.unique(per_copy).tolist()[:8]}")
         return self.copy_offsets[item][:, None] + per_copy
 
+    def copy_slices(self, item: str) -> list[slice]:
+        """Index ranges of each copy's items ('node', 'edge', 'frame', 'hinge')."""
+        return [slice(int(a), int(a + n)) for a, n in zip(self.copy_offsets[item], self.copy_counts[item])]
+
     @property
     def n_dofs(self) -> int:
         """3 translations per node and 3 rotations (spatial spins) per frame."""

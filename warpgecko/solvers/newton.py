@@ -35,12 +35,12 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import scipy.sparse.linalg as spla
 import warp as wp
 
 from .. import so3
 from ..validation import choice, positive_int
 from . import convergence
+from .linear import LinearSolver
 from .result import SolveResult
 from .tangent import stiffness
 
@@ -86,6 +86,7 @@ class Newton:
         self._copy = copy[self.free]
         self._measure = convergence.Measure(scene)
         self._levels = _tree_levels(scene)
+        self._linear = LinearSolver(scene)
 
     # ------------------------------------------------------------------ pieces
     def _forces(self, state, control):
@@ -147,26 +148,15 @@ class Newton:
         self._place(st, x0, q0, dx, dth, a)
 
     def _factor(self, K):
-        """A solver of K_ff dq = rhs on the free DOFs (one factorization, many right-hand sides), or
-        None if the tangent is singular; the solver returns None for a non-finite solution."""
-        try:
-            lu = spla.splu(K[self.free][:, self.free].tocsc())
-        except RuntimeError:
-            return None
-
-        def solve(rhs):
-            dq = lu.solve(rhs)
-            return dq if np.all(np.isfinite(dq)) else None
-
-        return solve
+        """A solver of K_ff dq = rhs on the free DOFs (one tangent, many right-hand sides;
+        ``solvers.linear``), or None if the tangent is singular; the solver returns None for a
+        non-finite solution."""
+        return self._linear.factor(K)
 
     def _step(self, K, rhs):
-        """Solve K dq = rhs on the free DOFs; None if the tangent is singular."""
-        try:
-            dq = spla.spsolve(K[self.free][:, self.free].tocsc(), rhs)
-        except RuntimeError:
-            return None
-        return dq if np.all(np.isfinite(dq)) else None
+        """Solve K dq = rhs on the free DOFs (``solvers.linear``: O(n) tree elimination, or SuperLU);
+        None if the tangent is singular."""
+        return self._linear.solve(K, rhs)
 
     def _split(self, full):
         m = self.scene.model
@@ -234,7 +224,7 @@ class Newton:
             g, _ = self._forces(st, control)
             K = stiffness(sc, st, self.exact)
             fixed = np.setdiff1d(np.arange(m.n_dofs), self.free)
-            dq = self._step(K, g[self.free] - K[self.free][:, fixed] @ dc[fixed])
+            dq = self._step(K, g[self.free] - K.tocsr()[self.free][:, fixed] @ dc[fixed])
             full = dc.copy()
             if dq is not None:
                 full[self.free] = dq
