@@ -39,6 +39,7 @@ from types import SimpleNamespace
 import warp as wp
 
 from .precision import module_name, types
+from .stencils import live_type
 
 #: relative size below which a divided difference is replaced by its Taylor series
 TAYLOR = 1.0e-3
@@ -49,13 +50,14 @@ def adhesion(dtype, consistent: bool, exact: bool) -> SimpleNamespace:
     t = types(dtype)
     vec3, quat = t.vec3, t.quat
     taylor = dtype(TAYLOR)
+    Live = live_type(dtype)
 
     @wp.struct
     class PadParams:
         a: wp.array(dtype=dtype)  # A_H / (2 pi r0^3), GPa, per stencil
         r0: wp.array(dtype=dtype)  # nm
         d_c: wp.array(dtype=dtype)  # regularisation distance, nm
-        attraction: wp.array(dtype=dtype)  # factor on the attractive (rho^3) part of the law
+        copy: wp.array(dtype=wp.int32)  # the copy of each stencil (its attraction: Control, live.act)
         h: wp.array(dtype=dtype)  # pad thickness, nm
         xi: wp.array2d(dtype=dtype)  # gauss: abscissae along the edge, [n, n_q]
         omega: wp.array2d(dtype=dtype)  # gauss: w(S_g) weight_g L0; exact: w(S_mid) L0; nm^2
@@ -175,8 +177,10 @@ def adhesion(dtype, consistent: bool, exact: bool) -> SimpleNamespace:
         return A, A1, Ad * dtype(0.5) * h * sgn
 
     @wp.func
-    def pad_adhesion(p: PadParams, s: int, xi_: vec3, xj_: vec3, q: quat):
-        """Energy (aJ) and forces (nN) / torque (aJ) of the adhesion on one pad edge."""
+    def pad_adhesion(p: PadParams, live: Live, s: int, xi_: vec3, xj_: vec3, q: quat):
+        """Energy (aJ) and forces (nN) / torque (aJ) of the adhesion on one pad edge; the law's
+        attraction scaled by the copy's activation ``live.act`` (the Control's, 1: the full law)."""
+        lam = live.act[p.copy[s]]
         n2 = vec3(dtype(0.0), dtype(0.0), dtype(1.0))
         d1 = wp.quat_rotate(q, vec3(dtype(1.0), dtype(0.0), dtype(0.0)))
         c = wp.dot(d1, n2)
@@ -186,7 +190,7 @@ def adhesion(dtype, consistent: bool, exact: bool) -> SimpleNamespace:
         fj = dtype(0.0)
         dWdc = dtype(0.0)
         if wp.static(exact):
-            m, di, dj, dcc = element(xi_[2], xj_[2], c, h, p.a[s], p.r0[s], p.d_c[s], p.attraction[s])
+            m, di, dj, dcc = element(xi_[2], xj_[2], c, h, p.a[s], p.r0[s], p.d_c[s], lam)
             vol = p.omega[s, 0] * h
             W = vol * m
             fi = -vol * di
@@ -196,7 +200,7 @@ def adhesion(dtype, consistent: bool, exact: bool) -> SimpleNamespace:
             for g in range(p.xi.shape[1]):
                 x = p.xi[s, g]
                 vol = p.omega[s, g] * h
-                m, dr, dcc = pad_point((dtype(1.0) - x) * xi_[2] + x * xj_[2], c, h, p.a[s], p.r0[s], p.d_c[s], p.attraction[s])
+                m, dr, dcc = pad_point((dtype(1.0) - x) * xi_[2] + x * xj_[2], c, h, p.a[s], p.r0[s], p.d_c[s], lam)
                 W = W + vol * m
                 fi = fi - vol * (dtype(1.0) - x) * dr
                 fj = fj - vol * x * dr
@@ -209,27 +213,30 @@ def adhesion(dtype, consistent: bool, exact: bool) -> SimpleNamespace:
     @wp.kernel(enable_backward=False,
                module=module_name(f"{__name__}.{'consistent' if consistent else 'paper'}.{'exact' if exact else 'gauss'}",
                                   dtype))
-    def pad_state(p: PadParams, items: wp.array(dtype=wp.int32), edge_i: wp.array(dtype=wp.int32),
+    def pad_state(p: PadParams, act: wp.array(dtype=dtype), items: wp.array(dtype=wp.int32),
+                  edge_i: wp.array(dtype=wp.int32),
                   edge_j: wp.array(dtype=wp.int32), edge_frame: wp.array(dtype=wp.int32),
                   x: wp.array(dtype=vec3), q: wp.array(dtype=quat),
                   gap: wp.array2d(dtype=dtype), traction: wp.array2d(dtype=dtype)):
         """Per element (exact) or Gauss point: the lowest bottom-face gap (nm) and the normal
-        traction on the pad, force per reference area (GPa, > 0 repulsive; eq. 20)."""
+        traction on the pad, force per reference area (GPa, > 0 repulsive; eq. 20), with the copy's
+        attraction ``act`` (the Control's activation)."""
         s = wp.tid()
+        lam = act[p.copy[s]]
         e = items[s]
         c = wp.quat_rotate(q[edge_frame[e]], vec3(dtype(1.0), dtype(0.0), dtype(0.0)))[2]
         zi = x[edge_i[e]][2]
         zj = x[edge_j[e]][2]
         h = p.h[s]
         if wp.static(exact):
-            m, di, dj, dcc = element(zi, zj, c, h, p.a[s], p.r0[s], p.d_c[s], p.attraction[s])
+            m, di, dj, dcc = element(zi, zj, c, h, p.a[s], p.r0[s], p.d_c[s], lam)
             gap[s, 0] = wp.min(zi, zj) - dtype(0.5) * h * wp.abs(c)
             traction[s, 0] = -h * (di + dj)
         else:
             for g in range(p.xi.shape[1]):
                 xg = p.xi[s, g]
                 r = (dtype(1.0) - xg) * zi + xg * zj
-                m, dr, dcc = pad_point(r, c, h, p.a[s], p.r0[s], p.d_c[s], p.attraction[s])
+                m, dr, dcc = pad_point(r, c, h, p.a[s], p.r0[s], p.d_c[s], lam)
                 gap[s, g] = r - dtype(0.5) * h * wp.abs(c)
                 traction[s, g] = -h * dr
 

@@ -26,6 +26,7 @@ import warp as wp
 
 from .precision import module_name, types
 from .rotations import rotations
+from .stencils import live_type
 from .topology import Topology
 
 
@@ -33,6 +34,7 @@ from .topology import Topology
 def rod(dtype) -> SimpleNamespace:
     t = types(dtype)
     vec3, quat = t.vec3, t.quat
+    Live = live_type(dtype)  # the stencil's per-launch inputs (unused by the rod's terms)
     rot = rotations(dtype)
     jl_inv_T = rot.jl_inv_T
     rotvec_from_quat = rot.rotvec_from_quat
@@ -47,7 +49,7 @@ def rod(dtype) -> SimpleNamespace:
         hinge_Cb: wp.array(dtype=vec3)
 
     @wp.func
-    def stretch_shear(p: RodParams, e: int, xi: vec3, xj: vec3, q: quat):
+    def stretch_shear(p: RodParams, live: Live, e: int, xi: vec3, xj: vec3, q: quat):
         """Energy (aJ) and generalized forces (f_i, f_j in nN, tau in aJ) of edge e."""
         d = xj - xi
         L0 = p.edge_L0[e]
@@ -58,7 +60,7 @@ def rod(dtype) -> SimpleNamespace:
         return W, n, -n, wp.cross(d, n)
 
     @wp.func
-    def bend_twist(p: RodParams, h: int, qa: quat, qb: quat):
+    def bend_twist(p: RodParams, live: Live, h: int, qa: quat, qb: quat):
         """Energy (aJ) and torques (tau_a, tau_b in aJ) of hinge h."""
         phi = rotvec_from_quat(wp.quat_inverse(qa) * qb)
         e = phi - p.hinge_phi0[h]
@@ -71,6 +73,7 @@ def rod(dtype) -> SimpleNamespace:
     def rod_forces(
         topo: Topology,
         p: RodParams,
+        live: Live,
         n_edges: int,
         x: wp.array(dtype=vec3),
         q: wp.array(dtype=quat),
@@ -83,7 +86,7 @@ def rod(dtype) -> SimpleNamespace:
             i = topo.edge_i[tid]
             j = topo.edge_j[tid]
             k = topo.edge_frame[tid]
-            W, fi, fj, tk = stretch_shear(p, tid, x[i], x[j], q[k])
+            W, fi, fj, tk = stretch_shear(p, live, tid, x[i], x[j], q[k])
             wp.atomic_add(f, i, fi)
             wp.atomic_add(f, j, fj)
             wp.atomic_add(tau, k, tk)
@@ -91,7 +94,7 @@ def rod(dtype) -> SimpleNamespace:
             h = tid - n_edges
             a = topo.hinge_a[h]
             b = topo.hinge_b[h]
-            W, ta, tb = bend_twist(p, h, q[a], q[b])
+            W, ta, tb = bend_twist(p, live, h, q[a], q[b])
             wp.atomic_add(tau, a, ta)
             wp.atomic_add(tau, b, tb)
 

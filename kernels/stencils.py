@@ -3,11 +3,15 @@
 A *stencil function* returns a local energy W (aJ) together with its negative gradient, the
 generalized forces on the stencil's degrees of freedom (nN on nodes, aJ on frames). Three shapes:
 
-* ``edge``:  func(p, s, x_i, x_j, q_f) -> (W, f_i, f_j, tau_f)     items[s] = an edge
-* ``hinge``: func(p, s, q_a, q_b)      -> (W, tau_a, tau_b)        items[s] = a hinge
-* ``node``:  func(p, s, x_n)           -> (W, f_n)                 items[s] = a node
+* ``edge``:  func(p, live, s, x_i, x_j, q_f) -> (W, f_i, f_j, tau_f)     items[s] = an edge
+* ``hinge``: func(p, live, s, q_a, q_b)      -> (W, tau_a, tau_b)        items[s] = a hinge
+* ``node``:  func(p, live, s, x_n)           -> (W, f_n)                 items[s] = a node
 
-``p`` is the effect's own ``wp.struct`` of parameter arrays, indexed by the stencil number s.
+``p`` is the effect's own ``wp.struct`` of parameter arrays (static: from the model and the
+effect), indexed by the stencil number s. ``live`` (``Live``) holds what a launch reads from the
+State and the Control, passed explicitly with every launch and never stored in ``p``:
+``live.aux[s]``, a per-term integer of ``State.aux`` (e.g. a seta tip's branch), and
+``live.act[c]``, a per-copy activation of the Control (e.g. the pad's attraction factor).
 For each (shape, func, Params) this module builds
 
 * ``forces``: gathers the state, calls func and scatter-adds the forces (atomics);
@@ -38,6 +42,18 @@ from .precision import module_name, types
 from .rotations import rotations
 from .topology import Topology
 
+
+@functools.cache
+def live_type(dtype):
+    """The ``Live`` struct of a precision: the per-launch inputs of a stencil from State and Control."""
+
+    @wp.struct
+    class Live:
+        aux: wp.array(dtype=wp.int32)  # per term: an integer of State.aux (or a dummy of length 1)
+        act: wp.array(dtype=dtype)  # per copy: an activation of the Control (or ones)
+
+    return Live
+
 #: number of vec3 blocks of local degrees of freedom, and which are frames (else nodes)
 SHAPES = {"edge": (False, False, True), "hinge": (True, True), "node": (False,)}
 
@@ -46,6 +62,7 @@ SHAPES = {"edge": (False, False, True), "hinge": (True, True), "node": (False,)}
 def stencil_kernels(shape: str, func, params_type, dtype, opposite=None) -> SimpleNamespace:
     t = types(dtype)
     vec3, quat = t.vec3, t.quat
+    Live = live_type(dtype)
     retract = rotations(dtype).retract
     n_blocks = len(SHAPES.get(shape, ()))
     if opposite is not None and not (len(opposite) == 2 and 0 <= opposite[0] < opposite[1] < n_blocks):
@@ -88,7 +105,7 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None) -> Simp
     if shape == "edge":
 
         @kernel
-        def forces(topo: Topology, p: params_type, items: wp.array(dtype=wp.int32),
+        def forces(topo: Topology, p: params_type, live: Live, items: wp.array(dtype=wp.int32),
                    x: wp.array(dtype=vec3), q: wp.array(dtype=quat),
                    f: wp.array(dtype=vec3), tau: wp.array(dtype=vec3)):
             s = wp.tid()
@@ -96,20 +113,20 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None) -> Simp
             i = topo.edge_i[e]
             j = topo.edge_j[e]
             k = topo.edge_frame[e]
-            W, fi, fj, tk = func(p, s, x[i], x[j], q[k])
+            W, fi, fj, tk = func(p, live, s, x[i], x[j], q[k])
             wp.atomic_add(f, i, fi)
             wp.atomic_add(f, j, fj)
             wp.atomic_add(tau, k, tk)
 
         @differentiable
-        def local(topo: Topology, p: params_type, items: wp.array(dtype=wp.int32),
+        def local(topo: Topology, p: params_type, live: Live, items: wp.array(dtype=wp.int32),
                   x: wp.array(dtype=vec3), q: wp.array(dtype=quat),
                   d0: wp.array(dtype=vec3), d1: wp.array(dtype=vec3), d2: wp.array(dtype=vec3),
                   W: wp.array(dtype=dtype), g0: wp.array(dtype=vec3), g1: wp.array(dtype=vec3),
                   g2: wp.array(dtype=vec3)):
             s = wp.tid()
             e = items[s]
-            w, a, b, c = func(p, s, x[topo.edge_i[e]] + d0[s], x[topo.edge_j[e]] + d1[s],
+            w, a, b, c = func(p, live, s, x[topo.edge_i[e]] + d0[s], x[topo.edge_j[e]] + d1[s],
                               retract(d2[s], q[topo.edge_frame[e]]))
             W[s] = w
             g0[s] = a
@@ -117,7 +134,7 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None) -> Simp
             g2[s] = c
 
         @differentiable
-        def stiffness(topo: Topology, p: params_type, items: wp.array(dtype=wp.int32),
+        def stiffness(topo: Topology, p: params_type, live: Live, items: wp.array(dtype=wp.int32),
                       x: wp.array(dtype=vec3), q: wp.array(dtype=quat), keep: vec3,
                       slot: wp.array2d(dtype=wp.int32), zero: wp.array(dtype=vec3), out: wp.array(dtype=dtype)):
             s, block, comp = row_of(wp.tid())
@@ -125,7 +142,7 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None) -> Simp
             d0 = perturbation(zero, slot, s, block, 0, comp, keep[0])
             d1 = perturbation(zero, slot, s, block, 1, comp, keep[1])
             d2 = perturbation(zero, slot, s, block, 2, comp, keep[2])
-            w, a, b, c = func(p, s, x[topo.edge_i[e]] + d0, x[topo.edge_j[e]] + d1, retract(d2, q[topo.edge_frame[e]]))
+            w, a, b, c = func(p, live, s, x[topo.edge_i[e]] + d0, x[topo.edge_j[e]] + d1, retract(d2, q[topo.edge_frame[e]]))
             out[wp.tid()] = wp.dot(wp.where(block == 0, a, wp.where(block == 1, b, c)), unit(comp))
 
         @kernel
@@ -139,39 +156,39 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None) -> Simp
     elif shape == "hinge":
 
         @kernel
-        def forces(topo: Topology, p: params_type, items: wp.array(dtype=wp.int32),
+        def forces(topo: Topology, p: params_type, live: Live, items: wp.array(dtype=wp.int32),
                    x: wp.array(dtype=vec3), q: wp.array(dtype=quat),
                    f: wp.array(dtype=vec3), tau: wp.array(dtype=vec3)):
             s = wp.tid()
             h = items[s]
             a = topo.hinge_a[h]
             b = topo.hinge_b[h]
-            W, ta, tb = func(p, s, q[a], q[b])
+            W, ta, tb = func(p, live, s, q[a], q[b])
             wp.atomic_add(tau, a, ta)
             wp.atomic_add(tau, b, tb)
 
         @differentiable
-        def local(topo: Topology, p: params_type, items: wp.array(dtype=wp.int32),
+        def local(topo: Topology, p: params_type, live: Live, items: wp.array(dtype=wp.int32),
                   x: wp.array(dtype=vec3), q: wp.array(dtype=quat),
                   d0: wp.array(dtype=vec3), d1: wp.array(dtype=vec3), d2: wp.array(dtype=vec3),
                   W: wp.array(dtype=dtype), g0: wp.array(dtype=vec3), g1: wp.array(dtype=vec3),
                   g2: wp.array(dtype=vec3)):
             s = wp.tid()
             h = items[s]
-            w, a, b = func(p, s, retract(d0[s], q[topo.hinge_a[h]]), retract(d1[s], q[topo.hinge_b[h]]))
+            w, a, b = func(p, live, s, retract(d0[s], q[topo.hinge_a[h]]), retract(d1[s], q[topo.hinge_b[h]]))
             W[s] = w
             g0[s] = a
             g1[s] = b
 
         @differentiable
-        def stiffness(topo: Topology, p: params_type, items: wp.array(dtype=wp.int32),
+        def stiffness(topo: Topology, p: params_type, live: Live, items: wp.array(dtype=wp.int32),
                       x: wp.array(dtype=vec3), q: wp.array(dtype=quat), keep: vec3,
                       slot: wp.array2d(dtype=wp.int32), zero: wp.array(dtype=vec3), out: wp.array(dtype=dtype)):
             s, block, comp = row_of(wp.tid())
             h = items[s]
             d0 = perturbation(zero, slot, s, block, 0, comp, keep[0])
             d1 = perturbation(zero, slot, s, block, 1, comp, keep[1])
-            w, a, b = func(p, s, retract(d0, q[topo.hinge_a[h]]), retract(d1, q[topo.hinge_b[h]]))
+            w, a, b = func(p, live, s, retract(d0, q[topo.hinge_a[h]]), retract(d1, q[topo.hinge_b[h]]))
             out[wp.tid()] = wp.dot(wp.where(block == 0, a, b), unit(comp))
 
         @kernel
@@ -184,32 +201,32 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None) -> Simp
     elif shape == "node":
 
         @kernel
-        def forces(topo: Topology, p: params_type, items: wp.array(dtype=wp.int32),
+        def forces(topo: Topology, p: params_type, live: Live, items: wp.array(dtype=wp.int32),
                    x: wp.array(dtype=vec3), q: wp.array(dtype=quat),
                    f: wp.array(dtype=vec3), tau: wp.array(dtype=vec3)):
             s = wp.tid()
             n = items[s]
-            W, fn = func(p, s, x[n])
+            W, fn = func(p, live, s, x[n])
             wp.atomic_add(f, n, fn)
 
         @differentiable
-        def local(topo: Topology, p: params_type, items: wp.array(dtype=wp.int32),
+        def local(topo: Topology, p: params_type, live: Live, items: wp.array(dtype=wp.int32),
                   x: wp.array(dtype=vec3), q: wp.array(dtype=quat),
                   d0: wp.array(dtype=vec3), d1: wp.array(dtype=vec3), d2: wp.array(dtype=vec3),
                   W: wp.array(dtype=dtype), g0: wp.array(dtype=vec3), g1: wp.array(dtype=vec3),
                   g2: wp.array(dtype=vec3)):
             s = wp.tid()
-            w, a = func(p, s, x[items[s]] + d0[s])
+            w, a = func(p, live, s, x[items[s]] + d0[s])
             W[s] = w
             g0[s] = a
 
         @differentiable
-        def stiffness(topo: Topology, p: params_type, items: wp.array(dtype=wp.int32),
+        def stiffness(topo: Topology, p: params_type, live: Live, items: wp.array(dtype=wp.int32),
                       x: wp.array(dtype=vec3), q: wp.array(dtype=quat), keep: vec3,
                       slot: wp.array2d(dtype=wp.int32), zero: wp.array(dtype=vec3), out: wp.array(dtype=dtype)):
             s, block, comp = row_of(wp.tid())
             d0 = perturbation(zero, slot, s, block, 0, comp, keep[0])
-            w, a = func(p, s, x[items[s]] + d0)
+            w, a = func(p, live, s, x[items[s]] + d0)
             out[wp.tid()] = wp.dot(a, unit(comp))
 
         @kernel

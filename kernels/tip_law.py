@@ -18,6 +18,7 @@ from types import SimpleNamespace
 import warp as wp
 
 from .precision import module_name, types
+from .stencils import live_type
 
 N_COEF = 10
 
@@ -25,12 +26,12 @@ N_COEF = 10
 @functools.cache
 def tip_law(dtype) -> SimpleNamespace:
     vec3 = types(dtype).vec3
+    Live = live_type(dtype)
 
     @wp.struct
     class TipParams:
         law: wp.array(dtype=wp.int32)  # per tip: which law
         z_ref: wp.array(dtype=dtype)  # per tip, nm
-        state: wp.array(dtype=wp.int32)  # per tip: 0 attached, 1 released (bound to State.aux)
         cP: wp.array3d(dtype=dtype)  # [law, piece, N_COEF] P(x), nN
         cW: wp.array3d(dtype=dtype)  # [law, piece, N_COEF] W(x), aJ
         lo: wp.array2d(dtype=dtype)  # [law, piece] nm
@@ -88,22 +89,24 @@ def tip_law(dtype) -> SimpleNamespace:
         return P, W
 
     @wp.func
-    def tip_force(p: TipParams, s: int, x: vec3):
-        """Energy (aJ) and force (nN) of tip s."""
-        P, W = law_at(p, p.law[s], p.state[s], x[2] - p.z_ref[s])
+    def tip_force(p: TipParams, live: Live, s: int, x: vec3):
+        """Energy (aJ) and force (nN) of tip s on its branch ``live.aux[s]`` (State.aux: 0 attached,
+        1 released)."""
+        P, W = law_at(p, p.law[s], live.aux[s], x[2] - p.z_ref[s])
         return W, vec3(dtype(0.0), dtype(0.0), -P)
 
     @wp.kernel(enable_backward=False, module=module_name(__name__, dtype))
-    def tip_events(p: TipParams, items: wp.array(dtype=wp.int32), x: wp.array(dtype=vec3),
-                   switched: wp.array(dtype=wp.int32)):
+    def tip_events(p: TipParams, branch: wp.array(dtype=wp.int32), items: wp.array(dtype=wp.int32),
+                   x: wp.array(dtype=vec3), switched: wp.array(dtype=wp.int32)):
+        """Switch each tip's ``branch`` (State.aux: 0 attached, 1 released) at a converged state."""
         s = wp.tid()
         k = p.law[s]
         u = x[items[s]][2] - p.z_ref[s]
-        if p.state[s] == 0 and u > p.uC[k]:
-            p.state[s] = 1
+        if branch[s] == 0 and u > p.uC[k]:
+            branch[s] = 1
             wp.atomic_add(switched, 0, 1)
-        elif p.state[s] == 1 and u < p.uD[k]:
-            p.state[s] = 0
+        elif branch[s] == 1 and u < p.uD[k]:
+            branch[s] = 0
             wp.atomic_add(switched, 0, 1)
 
     return SimpleNamespace(TipParams=TipParams, tip_force=tip_force, tip_events=tip_events, N_COEF=N_COEF)

@@ -152,3 +152,45 @@ def test_paper_variant_is_the_force_at_fixed_inclination():
     assert np.abs(out[0][1]).max() == 0.0 and np.abs(out[1][1]).max() > 0.0
     assert adp.energy(st, ctl) is None
     assert adp.stencils()[0].columns == (0, 1)
+
+
+def test_attraction_is_a_per_copy_activation_of_the_control():
+    """The jump-off's switch travels in the Control, per copy: a batch whose copies have attraction
+    1 and 0 gives each copy the forces and the tangent of a single copy with its own value; a
+    Control without the activation (``Model.control()``) means the full law."""
+    from warpgecko.gecko.spatula import SpatulaParams, build_spatula
+    from warpgecko.solvers.tangent import stiffness
+
+    params = SpatulaParams(n_pad=20, n_shaft=4)
+
+    def near(sc):  # the straight spatula moved down rigidly: its tip corner 0.4 nm above z = 0
+        st = sc.state()
+        x = st.positions()
+        x[:, 2] -= params.initial_gap - 0.4
+        st.x.assign(x)
+        return st
+
+    batch = build_spatula(params, copies=2, device="cpu").scene
+    ctl = batch.control()
+    assert ctl.activation("attraction").tolist() == [1.0, 1.0]
+    ctl.set_activation("attraction", [1.0, 0.0])
+    st = near(batch)
+    f = batch.evaluate_forces(st, ctl)[0].numpy().copy()
+    K = stiffness(batch, st, True, ctl).toarray()
+    n, dofs = batch.model.n_nodes // 2, batch.model.n_dofs // 2
+    one = build_spatula(params, device="cpu").scene
+    s1 = near(one)
+    for c, value in enumerate((1.0, 0.0)):
+        c1 = one.control()
+        c1.set_activation("attraction", value)
+        f1 = one.evaluate_forces(s1, c1)[0].numpy()
+        np.testing.assert_allclose(f[c * n:(c + 1) * n], f1, rtol=1e-12, atol=1e-14)
+        K1 = stiffness(one, s1, True, c1).toarray()
+        rows = np.r_[3 * c * n:3 * (c + 1) * n]  # the node rows of copy c
+        np.testing.assert_allclose(K[np.ix_(rows, rows)], K1[:3 * n, :3 * n], rtol=1e-12, atol=1e-12)
+    assert np.abs(f[:n] - f[n:]).max() > 1e-3  # the attraction matters here
+    f_default = one.evaluate_forces(s1, one.model.control())[0].numpy()
+    c1 = one.control()
+    np.testing.assert_array_equal(f_default, one.evaluate_forces(s1, c1)[0].numpy())
+    with pytest.raises(ValueError, match="no activation 'glue'"):
+        c1.set_activation("glue", 1.0)

@@ -33,7 +33,7 @@ def rowwise_rows(scene, state, exact=False, only=None):
             if not st.n or (only is not None and st is not only):
                 continue
             nb = len(st.frame_blocks)
-            inputs, outputs = st._local_args(state)
+            inputs, outputs = st._local_args(state, None)
             ad = [wp.zeros(st.n, dtype=t.vec3) for _ in range(3)]
             ag = [wp.zeros(st.n, dtype=t.vec3) for _ in range(3)]
             aW = wp.zeros(st.n, dtype=m.dtype)
@@ -46,7 +46,7 @@ def rowwise_rows(scene, state, exact=False, only=None):
                     seed[comp] = 1.0
                     ag[block].fill_(t.vec3(*seed))
                     wp.launch(st.k.local, dim=st.n, inputs=inputs, outputs=outputs,
-                              adj_inputs=[m.topology._cls(), st.params._cls(), None, None, None, *ad],
+                              adj_inputs=[m.topology._cls(), st.params._cls(), st.live(state)._cls(), None, None, None, *ad],
                               adj_outputs=[aW, *ag], adjoint=True)
                     yield st, block, comp, [ad[b].numpy()[: st.n] if b in keep else np.zeros((st.n, 3))
                                             for b in range(nb)]

@@ -103,6 +103,18 @@ class Scene:
             e.init_state(st)
         return st
 
+    def control(self):
+        """The model's control (clamp displacement 0, load factor 1) with every activation the
+        effects declare (``Effect.activations``), at its default: the one Control constructor for a
+        scene."""
+        ctl = self.model.control()
+        for e in self.effects:
+            for name, default in e.activations.items():
+                if name not in ctl.activations:
+                    ctl.activations[name] = wp.full(self.model.n_copies, self.model.dtype(default),
+                                                    dtype=self.model.dtype, device=self.model.device)
+        return ctl
+
     def update_events(self, state) -> int:
         """Let every effect switch its discrete states at a converged ``state``; how many switched."""
         return sum(e.update_events(state) for e in self.effects)

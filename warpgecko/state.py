@@ -43,22 +43,60 @@ class State:
 @dataclass
 class Control:
     """Per-copy inputs set by a loading protocol: clamp ``displacement`` (vec3, nm) added to the
-    clamped nodes' reference positions, and ``load_factor`` (-) scaling applied loads."""
+    clamped nodes' reference positions, ``load_factor`` (-) scaling applied loads, and
+    ``activations``: per-copy factors that effects read (name -> array (n_copies,); e.g. the pad's
+    ``attraction``, 1 the full law, 0 its repulsive wall only). ``Scene.control()`` makes one with
+    every activation its effects declare, at their defaults."""
 
     displacement: wp.array
     load_factor: wp.array
+    activations: dict[str, wp.array] = field(default_factory=dict)
+
+    @staticmethod
+    def _per_copy(name: str, value, n: int, width: int = 0) -> np.ndarray:
+        shape = (n, width) if width else (n,)
+        try:
+            a = np.broadcast_to(np.asarray(value, dtype=float), shape)
+        except ValueError:
+            raise ValueError(f"{name} must be one value for all copies or one per copy, shape {shape}; "
+                             f"got shape {np.shape(value)}") from None
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{name} must be finite; got {value!r}")
+        return a
 
     def set_displacement(self, u) -> None:
         """u: one vec3 for all copies or an array (n_copies, 3), nm."""
-        n = self.displacement.shape[0]
-        a = np.broadcast_to(np.asarray(u, dtype=float), (n, 3))
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"clamp displacement must be finite (nm); got {u!r}")
+        a = self._per_copy("clamp displacement (nm)", u, self.displacement.shape[0], 3)
         self.displacement.assign(a.astype(self.displacement.numpy().dtype))
 
     def set_load_factor(self, lam) -> None:
-        n = self.load_factor.shape[0]
-        a = np.broadcast_to(np.asarray(lam, dtype=float), (n,))
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"load factor must be finite; got {lam!r}")
+        a = self._per_copy("load factor", lam, self.load_factor.shape[0])
         self.load_factor.assign(a.astype(self.load_factor.numpy().dtype))
+
+    def set_activation(self, name: str, value) -> None:
+        """Activation ``name``: one value for all copies or one per copy."""
+        if name not in self.activations:
+            raise ValueError(f"this Control has no activation {name!r} (it has {sorted(self.activations)}); "
+                             "make it with Scene.control()")
+        arr = self.activations[name]
+        arr.assign(self._per_copy(f"activation {name!r}", value, arr.shape[0]).astype(arr.numpy().dtype))
+
+    def activation(self, name: str) -> np.ndarray:
+        """The per-copy values of activation ``name`` (host copy)."""
+        if name not in self.activations:
+            raise ValueError(f"this Control has no activation {name!r} (it has {sorted(self.activations)})")
+        return self.activations[name].numpy().astype(np.float64)
+
+    def assign(self, other: "Control") -> None:
+        """Copy the values of ``other`` into this control's arrays (activations it lacks are added)."""
+        wp.copy(self.displacement, other.displacement)
+        wp.copy(self.load_factor, other.load_factor)
+        for k, a in other.activations.items():
+            if k in self.activations:
+                wp.copy(self.activations[k], a)
+            else:
+                self.activations[k] = wp.clone(a)
+
+    def copy(self) -> "Control":
+        return Control(wp.clone(self.displacement), wp.clone(self.load_factor),
+                       {k: wp.clone(a) for k, a in self.activations.items()})

@@ -21,6 +21,9 @@ VARIANTS = ("paper", "consistent")
 QUADRATURES = ("exact", "gauss")
 #: equilibrium gap of the LJ traction, T(d_eq) = 0: d_eq = 15^(-1/6) r0
 D_EQ_FACTOR = 15.0 ** (-1.0 / 6.0)
+#: the Control activation scaling the law's attraction per copy (1: the paper's law; 0: its
+#: repulsive wall only, for a pad treated as released after a jump-off)
+ATTRACTION = "attraction"
 
 
 def gauss_points(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -35,7 +38,10 @@ class PadAdhesion(Effect):
     (n, 2), or (n_copies, n, 2) with each copy's own); h (nm), A_H (aJ), r0 (nm). ``quadrature``:
     'exact' (the element's volume integral in closed form, with the width at the element midpoint)
     or 'gauss' (``n_gauss`` points per element, as in the paper). ``edges`` (global) and ``quad_S``
-    are ordered copy by copy."""
+    are ordered copy by copy. The attractive part of the law is scaled per copy by the Control's
+    activation ``attraction`` (``ATTRACTION``; 1 by default)."""
+
+    activations = {ATTRACTION: 1.0}
 
     def __init__(self, model, edges, edge_S, width, h: float, A_H: float = 0.1, r0: float = 0.4,
                  variant: str = "paper", quadrature: str = "exact", n_gauss: int = 2, d_c: float | None = None):
@@ -63,13 +69,13 @@ class PadAdhesion(Effect):
         p.a = wp.full(n, model.dtype(A_H / (2.0 * np.pi * r0**3)), dtype=model.dtype, device=dev)
         p.r0 = wp.full(n, model.dtype(r0), dtype=model.dtype, device=dev)
         p.d_c = wp.full(n, model.dtype(d_c), dtype=model.dtype, device=dev)
-        p.attraction = wp.ones(n, dtype=model.dtype, device=dev)
+        p.copy = wp.array(model.host["edge_copy"][edges], dtype=wp.int32, device=dev)
         p.h = wp.full(n, model.dtype(h), dtype=model.dtype, device=dev)
         p.xi = wp.array(np.broadcast_to(xi, (n, len(xi))).astype(t.np), dtype=model.dtype, device=dev)
         p.omega = wp.array(omega.astype(t.np), dtype=model.dtype, device=dev)
         self.params, self.edges, self.h, self.A_H, self.r0 = p, edges, h, A_H, r0
         self.quad_S = Sg
-        self._stencil = Stencil(model, "edge", self.kernels.pad_adhesion, p, edges,
+        self._stencil = Stencil(model, "edge", self.kernels.pad_adhesion, p, edges, activation=ATTRACTION,
                                 columns=None if self.variant == "consistent" else (0, 1))
         self._gap = wp.zeros((n, len(xi)), dtype=model.dtype, device=dev)
         self._traction = wp.zeros((n, len(xi)), dtype=model.dtype, device=dev)
@@ -86,19 +92,15 @@ class PadAdhesion(Effect):
         area = float(np.sum(self.params.omega.numpy(), axis=1).max())
         return 1e4 * float(np.finfo(self.model.types.np).eps) * max_attraction(self.A_H, self.r0)[0] * area
 
-    def set_attraction(self, factor: float) -> None:
-        """Scale the attractive part of the law (1: the paper's law; 0: repulsive wall only, for a
-        pad treated as released after a jump-off)."""
-        self.params.attraction.fill_(self.model.dtype(float(factor)))
-
     def energy(self, state, control):
         return super().energy(state, control) if self.variant == "consistent" else None
 
-    def pad_state(self, state) -> tuple[np.ndarray, np.ndarray]:
+    def pad_state(self, state, control=None) -> tuple[np.ndarray, np.ndarray]:
         """Lowest bottom-face gap (nm) and normal traction (GPa, > 0 repulsive) per element ('exact')
-        or Gauss point, arrays (n_edges, n_points) ordered like ``edges``; ``quad_S`` holds their S."""
+        or Gauss point, arrays (n_edges, n_points) ordered like ``edges``; ``quad_S`` holds their S.
+        The traction uses the control's attraction (default: the full law)."""
         m = self.model
         wp.launch(self.kernels.pad_state, dim=len(self.edges), device=m.device,
-                  inputs=[self.params, self._stencil.items, m.edge_i, m.edge_j, m.edge_frame, state.x, state.q,
-                          self._gap, self._traction])
+                  inputs=[self.params, self._stencil.live(state, control).act, self._stencil.items, m.edge_i,
+                          m.edge_j, m.edge_frame, state.x, state.q, self._gap, self._traction])
         return self._gap.numpy().astype(np.float64), self._traction.numpy().astype(np.float64)

@@ -18,19 +18,24 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-from ..kernels.stencils import SHAPES, stencil_kernels
+from ..kernels.stencils import SHAPES, live_type, stencil_kernels
 
 
 class Stencil:
     """Local energy terms of one shape ('edge', 'hinge', 'node') on ``items`` (edge, hinge or node
-    indices), evaluated by ``func(params, s, ...)``. ``columns``: the local blocks whose columns the
-    tangent keeps (None = all; an effect with an approximate tangent drops some). ``opposite``:
-    local blocks (r, r2) whose forces func returns as exact opposites for every state (internal
-    forces), so that the tangent computes r's rows only and negates them for r2."""
+    indices), evaluated by ``func(params, live, s, ...)`` (``kernels.stencils``). ``columns``: the
+    local blocks whose columns the tangent keeps (None = all; an effect with an approximate tangent
+    drops some). ``opposite``: local blocks (r, r2) whose forces func returns as exact opposites
+    for every state (internal forces), so that the tangent computes r's rows only and negates them
+    for r2. What a launch reads from the State and the Control is passed with it (``live``):
+    ``aux``, the key of a per-term integer array of ``State.aux``, and ``activation``, the name of
+    a per-copy activation of the ``Control`` (``Control.activations``; a control without it, or
+    none, means the activation's default 1)."""
 
-    def __init__(self, model, shape: str, func, params, items, columns=None, state_fields=None, opposite=None):
+    def __init__(self, model, shape: str, func, params, items, columns=None, aux: str | None = None,
+                 activation: str | None = None, opposite=None):
         self.model = model
-        self.state_fields = dict(state_fields or {})  # params field -> State.aux key, bound per launch
+        self.aux, self.activation = aux, activation
         self.shape = shape
         self.params = params
         self.items = wp.array(np.asarray(items, dtype=np.int32), dtype=wp.int32, device=model.device)
@@ -40,17 +45,22 @@ class Stencil:
         self.frame_blocks = SHAPES[shape]
         self.columns = columns
         self._work = None
+        self._no_aux = wp.zeros(1, dtype=wp.int32, device=model.device)
+        self._ones = wp.ones(model.n_copies, dtype=model.dtype, device=model.device)
 
-    def bind(self, state) -> None:
-        """Point the params' state-owned fields at ``state.aux`` (e.g. each seta tip's branch)."""
-        for name, key in self.state_fields.items():
-            setattr(self.params, name, state.aux[key])
+    def live(self, state, control=None):
+        """The per-launch inputs from ``state`` and ``control`` (``kernels.stencils.live_type``)."""
+        lv = live_type(self.model.dtype)()
+        lv.aux = state.aux[self.aux] if self.aux is not None else self._no_aux
+        act = control.activations.get(self.activation) if control is not None and self.activation else None
+        lv.act = self._ones if act is None else act
+        return lv
 
-    def launch_forces(self, state, f, tau) -> None:
-        self.bind(state)
+    def launch_forces(self, state, f, tau, control=None) -> None:
         if self.n:
             wp.launch(self.k.forces, dim=self.n, device=self.model.device,
-                      inputs=[self.model.topology, self.params, self.items, state.x, state.q, f, tau])
+                      inputs=[self.model.topology, self.params, self.live(state, control), self.items, state.x,
+                              state.q, f, tau])
 
     # ------------------------------------------------------------------ local evaluation
     def _workspace(self):
@@ -74,24 +84,24 @@ class Stencil:
                 "own_slot": wp.array(np.arange(n * nb * nb, dtype=np.int32).reshape(n, nb * nb), dtype=wp.int32,
                                      device=dev),
                 "own_zero": z(t.vec3, 3 * n * nb * nb),
-                "adj_structs": (self.model.topology._cls(), self.params._cls()),
+                "adj_structs": (self.model.topology._cls(), self.params._cls(), live_type(self.model.dtype)()),
             }
         return self._work
 
-    def _local_args(self, state):
-        self.bind(state)
+    def _local_args(self, state, control):
         w = self._workspace()
-        return ([self.model.topology, self.params, self.items, state.x, state.q, *w["d"]], [w["W"], *w["g"]])
+        return ([self.model.topology, self.params, self.live(state, control), self.items, state.x, state.q, *w["d"]],
+                [w["W"], *w["g"]])
 
-    def energies(self, state) -> np.ndarray:
+    def energies(self, state, control=None) -> np.ndarray:
         """Energy of each term (aJ), shape (n,)."""
         if not self.n:
             return np.zeros(0)
-        inputs, outputs = self._local_args(state)
+        inputs, outputs = self._local_args(state, control)
         wp.launch(self.k.local, dim=self.n, inputs=inputs, outputs=outputs, device=self.model.device)
         return outputs[0].numpy()[: self.n].astype(np.float64)
 
-    def launch_stiffness(self, state, slot, zero, out, exact: bool = False) -> None:
+    def launch_stiffness(self, state, slot, zero, out, exact: bool = False, control=None) -> None:
         """Add every term's stiffness blocks K_rb = -d(force of local block r)/d(perturbation of
         local block b) (nN/nm, nN/rad = aJ/nm, aJ/rad; 3x3, spatial components) into ``out``, in
         one adjoint launch: block (r, b) of term s goes to block ``slot[s, r nb + b]`` of ``out``
@@ -100,24 +110,24 @@ class Stencil:
         unless ``exact``."""
         if not self.n:
             return
-        self.bind(state)
         w = self._workspace()
         nb = len(self.frame_blocks)
         keep = [1.0 if (self.columns is None or exact or b in self.columns) else 0.0 for b in range(nb)]
         keep = self.model.types.vec3(*(keep + [0.0] * (3 - nb)))
-        topo_adj, params_adj = w["adj_structs"]
+        topo_adj, params_adj, live_adj = w["adj_structs"]
         wp.launch(self.k.stiffness, dim=self.n * self.k.rows, device=self.model.device,
-                  inputs=[self.model.topology, self.params, self.items, state.x, state.q, keep, slot, zero],
+                  inputs=[self.model.topology, self.params, self.live(state, control), self.items, state.x, state.q,
+                          keep, slot, zero],
                   outputs=[w["rows"]],
-                  adj_inputs=[topo_adj, params_adj, None, None, None, self.model.types.vec3(), None, out],
+                  adj_inputs=[topo_adj, params_adj, live_adj, None, None, None, self.model.types.vec3(), None, out],
                   adj_outputs=[w["seed"]], adjoint=True)
 
-    def local_stiffness(self, state, exact: bool = False):
+    def local_stiffness(self, state, exact: bool = False, control=None):
         """Every term's own stiffness blocks (see ``launch_stiffness``), a device vec3 array: row c of
         block (r, b) of term s at 3 ((s nb + r) nb + b) + c."""
         w = self._workspace()
         out = wp.zeros_like(w["own_zero"])
-        self.launch_stiffness(state, w["own_slot"], w["own_zero"], out, exact)
+        self.launch_stiffness(state, w["own_slot"], w["own_zero"], out, exact, control)
         return out
 
 
@@ -126,6 +136,8 @@ class Effect:
 
     static = True
     constant = False
+    #: per-copy activations this effect reads from the Control: name -> default (Scene.control)
+    activations: dict = {}
 
     def __init__(self, model):
         self.model = model
@@ -148,18 +160,18 @@ class Effect:
 
     def apply(self, state, control, f, tau) -> None:
         """Add this effect's generalized forces at ``state`` to f (nN) and tau (aJ)."""
-        for st in self.stencils():
-            st.launch_forces(state, f, tau)
+        for stencil in self.stencils():
+            stencil.launch_forces(state, f, tau, control)
 
     def energy(self, state, control) -> np.ndarray | None:
         """Energy per copy (aJ), or None if the effect has no energy (non-conservative)."""
-        sts = self.stencils()
-        if not sts:
+        stencils = self.stencils()
+        if not stencils:
             return None
         out = np.zeros(self.model.n_copies)
-        for st in sts:
-            if st.n:
-                first = st._workspace()["dof_host"][:, 0]
-                copy = self.model.host["frame_copy" if st.frame_blocks[0] else "node_copy"][first]
-                np.add.at(out, copy, st.energies(state))
+        for stencil in stencils:
+            if stencil.n:
+                first = stencil._workspace()["dof_host"][:, 0]
+                copy = self.model.host["frame_copy" if stencil.frame_blocks[0] else "node_copy"][first]
+                np.add.at(out, copy, stencil.energies(state, control))
         return out

@@ -27,4 +27,5 @@ class Elasticity(Effect):
     def apply(self, state, control, f, tau) -> None:
         m = self.model
         wp.launch(self._rod.rod_forces, dim=m.n_edges + m.n_hinges, device=m.device,
-                  inputs=[m.topology, m.rod_params, m.n_edges, state.x, state.q, f, tau])
+                  inputs=[m.topology, m.rod_params, self._stencils[0].live(state, control), m.n_edges, state.x,
+                          state.q, f, tau])

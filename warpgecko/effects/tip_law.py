@@ -63,14 +63,13 @@ class TipLawEffect(Effect):
         p = self.kernels.TipParams()
         p.law = wp.array(which, dtype=wp.int32, device=dev)
         p.z_ref = wp.array(self.z_ref.astype(t.np), dtype=model.dtype, device=dev)
-        p.state = wp.zeros(nodes.size, dtype=wp.int32, device=dev)
         for name, k in (("cP", 0), ("cW", 1), ("lo", 2), ("hi", 3)):
             setattr(p, name, wp.array(np.array([q[k] for q in parts]).astype(t.np), dtype=model.dtype, device=dev))
         for name in ("u_A", "u_C", "u_D", "u_E"):
             setattr(p, name.replace("_", ""), wp.array(np.array([getattr(law, name) for law in laws]).astype(t.np),
                                                       dtype=model.dtype, device=dev))
         self.params = p
-        self._stencil = Stencil(model, "node", self.kernels.tip_force, p, nodes, state_fields={"state": AUX_KEY})
+        self._stencil = Stencil(model, "node", self.kernels.tip_force, p, nodes, aux=AUX_KEY)
         self._switched = wp.zeros(1, dtype=wp.int32, device=dev)
 
     def stencils(self) -> list[Stencil]:
@@ -80,10 +79,9 @@ class TipLawEffect(Effect):
         state.aux[AUX_KEY] = wp.zeros(self.nodes.size, dtype=wp.int32, device=self.model.device)
 
     def update_events(self, state) -> int:
-        self._stencil.bind(state)
         self._switched.zero_()
         wp.launch(self.kernels.tip_events, dim=self.nodes.size, device=self.model.device,
-                  inputs=[self.params, self._stencil.items, state.x, self._switched])
+                  inputs=[self.params, state.aux[AUX_KEY], self._stencil.items, state.x, self._switched])
         return int(self._switched.numpy()[0])
 
     def attached(self, state) -> np.ndarray:

@@ -96,7 +96,7 @@ def spatula_pulloff(params: SpatulaParams, settings: dict, device=None, progress
                 "accuracy": settings.get("accuracy"), "paper": dict(paper.SPATULA), "tip_law": law.to_dict(),
                 "params": params.as_dict(), "P_max_definition": SPATULA_P_MAX, "csv_kind": SPATULA_KINDS})
     if check_with_newton:
-        chk = newton_check(result, Newton(sp.scene, max_iter=100), sp.adhesion)
+        chk = newton_check(result, Newton(sp.scene, max_iter=100))
         rates = chk[np.isfinite(chk[:, 3]), 3]
         dP = np.abs(chk[:, 1] - chk[:, 2])
         exact = chk[:, 4] > 0  # rows next to a fold, recomputed with the exact tangent

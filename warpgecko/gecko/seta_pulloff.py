@@ -90,7 +90,7 @@ class SetaResult:
 class SetaPulloff:
     def __init__(self, ss: SetaScene, solver, config: SetaConfig | None = None, progress=True):
         self.ss, self.solver, self.cfg = ss, solver, config or SetaConfig()
-        self.ctl = ss.model.control()
+        self.ctl = ss.scene.control()
         self.progress = progress
 
     def _P(self, state) -> float:

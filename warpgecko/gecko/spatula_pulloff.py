@@ -11,7 +11,7 @@ the clamp pulls the spatula away from the substrate. Phases:
    state before it) until the spatula is released (E: no part of the pad closer than
    ``release_gap`` to the substrate, where eq. 21 has fallen below 1 % of its maximum).
    The jump-off releases the pad: from the jump until E the law keeps only its repulsive wall
-   (``PadAdhesion.set_attraction(0)``), so the tip, which may still touch the substrate because
+   (the Control's activation ``attraction`` = 0, ``PadAdhesion``), so the tip, which may still touch the substrate because
    the jump happens below the height of the straight spatula, rests on it but does not re-adhere.
    (With the full law the tip re-adheres at its corner, turns end-on and is held by its end face,
    a rigid-cross-section artefact of the beam model with a capacity ~ w h max|T| >> P_max.)
@@ -35,6 +35,7 @@ import numpy as np
 
 from .. import so3
 from ..progress import Progress
+from ..effects.adhesion import ATTRACTION
 from ..solvers.result import NotConverged
 from ..validation import positive
 
@@ -101,7 +102,7 @@ class Pulloff:
     def __init__(self, spatula, solver, config: PulloffConfig | None = None, progress=True):
         self.sp, self.solver = spatula, solver
         self.cfg = config or PulloffConfig()
-        self.ctl = spatula.model.control()
+        self.ctl = spatula.scene.control()
         self.progress = progress
         self._bar = None  # the Progress of a run
         self._phase_z = {}  # clamp displacement of the first solve of each phase of the bar, nm
@@ -110,7 +111,7 @@ class Pulloff:
     def measure(self, state):
         sp = self.sp
         (R, _), = sp.scene.reactions(state, self.ctl)
-        gap, _ = sp.adhesion.pad_state(state)
+        gap, _ = sp.adhesion.pad_state(state, self.ctl)
         on = gap < self.cfg.contact_gap
         front = float(sp.adhesion.quad_S[on].max()) if on.any() else 0.0
         return float(R[0, 2]), float(on.sum() * sp.params.L_p / gap.size), front, float(gap.min())
@@ -126,7 +127,7 @@ class Pulloff:
                 return None
             raise NotConverged(f"{res.method} failed at clamp displacement {z:.4f} nm ({branch}): {res.message}")
         P, adhered, front, gap = self.measure(res.state)
-        attraction = float(self.sp.adhesion.params.attraction.numpy()[0])
+        attraction = float(self.ctl.activation(ATTRACTION)[0])
         if self._bar is not None:
             self._tick(branch, z, f"{branch} z={z:8.2f} nm P={P:7.3f} nN it={res.iterations}")
         return Row(z, P, branch, res.state, adhered, front, gap, res.iterations, res.max_residual, res.method,
@@ -285,11 +286,10 @@ class Pulloff:
             out += rows[1:]
             labels["A"] = len(out) - 1
             rows[-1] = _relabel(rows[-1], "A-C")
-            adh = self.sp.adhesion
             rows, c = self.advance([rows[-1]], z_B + cfg.max_pull, cfg.du, "A-C", "jump-off", "C-E",
                                    stop=lambda r: r.branch == "C-E" and r.min_gap > cfg.release_gap,
-                                   on_jump=lambda: adh.set_attraction(0.0), is_jump=self._releases)
-            adh.set_attraction(1.0)
+                                   on_jump=lambda: self.ctl.set_activation(ATTRACTION, 0.0), is_jump=self._releases)
+            self.ctl.set_activation(ATTRACTION, 1.0)
             if c is None or rows[-1].min_gap <= cfg.release_gap:
                 raise NotConverged(f"no jump-off and release within u = {cfg.max_pull} nm of state B")
             rows.append(self.solve(rows[-1].z, rows[-1].state, "C-E"))  # E with the full law again
@@ -399,7 +399,7 @@ def csv_rows(result: PulloffResult) -> list[dict]:
              "residual": r.residual, "solver": r.solver} for r in result.rows]
 
 
-def newton_check(result: PulloffResult, newton, adhesion) -> np.ndarray:
+def newton_check(result: PulloffResult, newton) -> np.ndarray:
     """Recompute every recorded equilibrium of the stable branches with ``newton`` (warm-started
     from the relaxation's state at the same clamp displacement and with the same attraction
     factor); returns rows of (u_nm, P_relax_nN, P_newton_nN, median measured order of convergence
@@ -410,24 +410,21 @@ def newton_check(result: PulloffResult, newton, adhesion) -> np.ndarray:
     fail."""
     from ..solvers.newton import Newton
 
-    ctl = newton.scene.model.control()
+    ctl = newton.scene.control()
     exact = None
     out = []
-    try:
-        for r in result.rows:
-            if r.branch not in STABLE or r.branch == "approach":
-                continue
-            adhesion.set_attraction(r.attraction)
-            ctl.set_displacement((0.0, 0.0, r.z))
-            res, used_exact = newton.solve(r.state, ctl), 0
-            if not res.converged and not newton.exact:
-                exact = exact or Newton(newton.scene, tol=newton.tol, max_iter=newton.max_iter, tangent="exact")
-                res, used_exact = exact.solve(r.state, ctl), 1
-            if not res.converged:
-                raise NotConverged(f"Newton failed at u = {result.u(r):.3f} nm ({r.branch}): {res.message}")
-            (R, _), = newton.scene.reactions(res.state, ctl)
-            out.append((result.u(r), r.P, float(R[0, 2]),
-                        float(np.median(res.rates)) if res.rates and not used_exact else np.nan, used_exact))
-    finally:
-        adhesion.set_attraction(1.0)
+    for r in result.rows:
+        if r.branch not in STABLE or r.branch == "approach":
+            continue
+        ctl.set_activation(ATTRACTION, r.attraction)
+        ctl.set_displacement((0.0, 0.0, r.z))
+        res, used_exact = newton.solve(r.state, ctl), 0
+        if not res.converged and not newton.exact:
+            exact = exact or Newton(newton.scene, tol=newton.tol, max_iter=newton.max_iter, tangent="exact")
+            res, used_exact = exact.solve(r.state, ctl), 1
+        if not res.converged:
+            raise NotConverged(f"Newton failed at u = {result.u(r):.3f} nm ({r.branch}): {res.message}")
+        (R, _), = newton.scene.reactions(res.state, ctl)
+        out.append((result.u(r), r.P, float(R[0, 2]),
+                    float(np.median(res.rates)) if res.rates and not used_exact else np.nan, used_exact))
     return np.array(out)

@@ -340,6 +340,7 @@ def log_seta_step(rec: Recorder, k: int, u_nm: float, P_nN: float, n_attached: i
 def record_spatula(path, result, spatula) -> None:
     """The replay of a spatula pull-off (``spatula_pulloff.PulloffResult``): one row per recorded
     equilibrium or jump, the centreline coloured by the pad's traction, P per branch against u."""
+    from ..effects.adhesion import ATTRACTION
     from ..gecko.spatula_pulloff import STABLE
 
     n = len(spatula.S)
@@ -349,8 +350,10 @@ def record_spatula(path, result, spatula) -> None:
         xs = np.array([r.state.positions()[:n, 0] for r in result.rows])
         rec.substrate((xs.min() - 100, xs.max() + 100), (-150.0, 150.0))
         tractions = []
+        ctl = spatula.scene.control()
         for r in result.rows:
-            _, T = spatula.adhesion.pad_state(r.state)
+            ctl.set_activation(ATTRACTION, r.attraction)  # the law the row was solved with
+            _, T = spatula.adhesion.pad_state(r.state, ctl)
             seg = np.zeros(n - 1)
             seg[: T.shape[0]] = T.mean(axis=1)
             tractions.append(seg)

@@ -122,9 +122,9 @@ class Measure:
         self.frame_k = wp.ones(m.n_frames, dtype=m.dtype, device=m.device)
         self.dofs = dofs(scene, self.node_k, self.frame_k, wp.ones(1, dtype=m.dtype, device=m.device))
 
-    def refresh(self, state) -> None:
-        """k_i from the tangent at ``state`` (mass factor 1: safety 4 at dt = 1)."""
-        gershgorin_masses(self.scene, state, self.node_k, self.frame_k, safety=4.0)
+    def refresh(self, state, control=None) -> None:
+        """k_i from the tangent at ``state`` under ``control`` (mass factor 1: safety 4 at dt = 1)."""
+        gershgorin_masses(self.scene, state, self.node_k, self.frame_k, safety=4.0, control=control)
 
     def __call__(self, f, tau) -> tuple[np.ndarray, np.ndarray]:
         return evaluate(self.scene, self.dofs, f, tau)

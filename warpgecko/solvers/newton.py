@@ -165,7 +165,7 @@ class Newton:
     def _check(self, st, control):
         """Both residual measures at ``st``, with the Gershgorin stiffness of ``st``: (met by every
         copy, g, force measure, displacement measure)."""
-        self._measure.refresh(st)
+        self._measure.refresh(st, control)
         f, tau = self.scene.evaluate_forces(st, control)
         g = np.concatenate([f.numpy().astype(np.float64).ravel(), tau.numpy().astype(np.float64).ravel()])
         res, disp = self._measure(f, tau)
@@ -222,7 +222,7 @@ class Newton:
             st.x.assign(x_old)
             st.q.assign(q_old)
             g, _ = self._forces(st, control)
-            K = stiffness(sc, st, self.exact)
+            K = stiffness(sc, st, self.exact, control)
             fixed = np.setdiff1d(np.arange(m.n_dofs), self.free)
             dq = self._step(K, g[self.free] - K.tocsr()[self.free][:, fixed] @ dc[fixed])
             full = dc.copy()
@@ -242,7 +242,7 @@ class Newton:
             if not np.all(np.isfinite(g)):
                 message = "non-finite residual"
                 break
-            K = stiffness(sc, st, self.exact)
+            K = stiffness(sc, st, self.exact, control)
             solve = self._factor(K)
             dq = solve(g[self.free]) if solve is not None else None
             if dq is None:
@@ -294,7 +294,7 @@ class Newton:
         st = state.copy()
         self.scene.apply_constraints(st, control)
         g, _ = self._forces(st, control)
-        solve = self._factor(stiffness(self.scene, st, True)) if np.all(np.isfinite(g)) else None
+        solve = self._factor(stiffness(self.scene, st, True, control)) if np.all(np.isfinite(g)) else None
         dq = solve(g[self.free]) if solve is not None else None
         return self._error(dq) if dq is not None else np.full(self.scene.model.n_copies, np.inf)
 

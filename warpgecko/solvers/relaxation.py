@@ -98,7 +98,8 @@ class Relaxation:
         t, dev, dtype = m.types, m.device, m.dtype
         K = self._k = relaxation(dtype)
         self.st = m.state()
-        self.ctl = m.control()
+        self.ctl = sc.control()
+        self._default_ctl = sc.control()  # activations a given control lacks take their defaults
         z3 = lambda n: wp.zeros(n, dtype=t.vec3, device=dev)  # noqa: E731
         self.f, self.tau, self.f_const, self.tau_const = z3(m.n_nodes), z3(m.n_frames), z3(m.n_nodes), z3(m.n_frames)
         self.f_prev, self.tau_prev = z3(m.n_nodes), z3(m.n_frames)
@@ -192,7 +193,7 @@ class Relaxation:
 
     def _masses(self, safety: float) -> None:
         """Fictitious masses from the tangent at the current state; the mass factor with them."""
-        gershgorin_masses(self.scene, self.st, self.dofs.node_mass, self.dofs.frame_mass, safety)
+        gershgorin_masses(self.scene, self.st, self.dofs.node_mass, self.dofs.frame_mass, safety, control=self.ctl)
         self.mass_factor.fill_(self.scene.model.dtype(safety / 4.0))
 
     def _measures(self):
@@ -245,8 +246,8 @@ class Relaxation:
         t0 = time.perf_counter()
         sc = self.scene
         self.st.assign(state)
-        wp.copy(self.ctl.displacement, control.displacement)
-        wp.copy(self.ctl.load_factor, control.load_factor)
+        self.ctl.assign(self._default_ctl)
+        self.ctl.assign(control)
         sc.apply_constraints(self.st, self.ctl)
         self.f_const.zero_()
         self.tau_const.zero_()

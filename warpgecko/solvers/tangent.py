@@ -59,11 +59,12 @@ class TangentPattern:
         out[hit] = k[hit]
         return out
 
-    def assemble(self, state, exact: bool = False) -> wp.array:
-        """The blocks of K at ``state`` (a new device vec3 array, row c of slot k at 3 k + c)."""
+    def assemble(self, state, exact: bool = False, control=None) -> wp.array:
+        """The blocks of K at ``state`` under ``control`` (its activations; None: their defaults),
+        a new device vec3 array, row c of slot k at 3 k + c."""
         out = wp.zeros_like(self.zero)
-        for st, slot in zip(self.scene_stencils, self.slots):
-            st.launch_stiffness(state, slot, self.zero, out, exact)
+        for stencil, slot in zip(self.scene_stencils, self.slots):
+            stencil.launch_stiffness(state, slot, self.zero, out, exact, control)
         return out
 
     def matrix(self, blocks: wp.array) -> sp.bsr_matrix:
@@ -76,7 +77,7 @@ _patterns: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
 def _static_stencils(scene) -> list:
-    return [st for e in scene.effects if e.static for st in e.stencils() if st.n]
+    return [stencil for e in scene.effects if e.static for stencil in e.stencils() if stencil.n]
 
 
 def tangent_pattern(scene) -> TangentPattern:
@@ -89,16 +90,18 @@ def tangent_pattern(scene) -> TangentPattern:
     return pat
 
 
-def stiffness(scene, state, exact: bool = False) -> sp.bsr_matrix:
-    """Sparse tangent K (n_dofs x n_dofs, 3x3 blocks) at ``state`` of all static effects: each
-    effect's own (possibly approximate) tangent, or with ``exact`` the full Jacobian of every
-    stencil. One stiffness launch per stencil (``TangentPattern.assemble``)."""
+def stiffness(scene, state, exact: bool = False, control=None) -> sp.bsr_matrix:
+    """Sparse tangent K (n_dofs x n_dofs, 3x3 blocks) at ``state`` of all static effects under
+    ``control`` (its activations; None: their defaults): each effect's own (possibly approximate)
+    tangent, or with ``exact`` the full Jacobian of every stencil. One stiffness launch per stencil
+    (``TangentPattern.assemble``)."""
     pat = tangent_pattern(scene)
-    return pat.matrix(pat.assemble(state, exact))
+    return pat.matrix(pat.assemble(state, exact, control))
 
 
-def gershgorin_masses(scene, state, node_mass, frame_mass, safety: float, dt: float = 1.0) -> None:
-    """Fictitious masses m_i = safety dt^2/4 * (scaled absolute row sum of K), on the device.
+def gershgorin_masses(scene, state, node_mass, frame_mass, safety: float, dt: float = 1.0, control=None) -> None:
+    """Fictitious masses m_i = safety dt^2/4 * (scaled absolute row sum of K at ``state`` under
+    ``control``), on the device.
 
     The row sums add the absolute values of each stencil term's own blocks (an upper bound of the
     assembled K's). Rotations are measured as l theta (l: the frame's length scale), which balances
@@ -107,11 +110,12 @@ def gershgorin_masses(scene, state, node_mass, frame_mass, safety: float, dt: fl
     t, dev = m.types, m.device
     node_rows = wp.zeros(m.n_nodes, dtype=t.vec3, device=dev)
     frame_rows = wp.zeros(m.n_frames, dtype=t.vec3, device=dev)
-    for st in _static_stencils(scene):
-        dof = st._workspace()["dof"]
-        fb = wp.vec3i(*(list(int(b) for b in st.frame_blocks) + [0, 0, 0])[:3])
-        wp.launch(st.k.add_row_abs, dim=st.n * 3 * len(st.frame_blocks), device=dev,
-                  inputs=[st.local_stiffness(state), st.n, dof, fb, m.frame_length, node_rows, frame_rows])
+    for stencil in _static_stencils(scene):
+        dof = stencil._workspace()["dof"]
+        fb = wp.vec3i(*(list(int(b) for b in stencil.frame_blocks) + [0, 0, 0])[:3])
+        wp.launch(stencil.k.add_row_abs, dim=stencil.n * 3 * len(stencil.frame_blocks), device=dev,
+                  inputs=[stencil.local_stiffness(state, control=control), stencil.n, dof, fb, m.frame_length,
+                          node_rows, frame_rows])
     nr, fr = node_rows.numpy().max(initial=0.0), frame_rows.numpy().max(initial=0.0)
     factor = safety * dt * dt / 4.0
     tiny = float(np.finfo(t.np).tiny)
