@@ -86,8 +86,8 @@ def tolerances(scene, force: float | None = None, displacement: float | None = N
 def dofs(scene, node_mass, frame_mass, mass_factor):
     """The kernels' per-DOF struct for ``scene`` with masses m_i = c k_i (``mass_factor`` = [c])."""
     m = scene.model
-    K = relaxation(m.dtype)
-    d = K.Dofs()
+    kern = relaxation(m.dtype)
+    d = kern.Dofs()
     d.n_nodes, d.n_copies = m.n_nodes, m.n_copies
     d.node_free = wp.array(scene.node_free, dtype=wp.int32, device=m.device)
     d.frame_free = wp.array(scene.frame_free, dtype=wp.int32, device=m.device)
@@ -104,10 +104,10 @@ def evaluate(scene, d, f, tau) -> tuple[np.ndarray, np.ndarray]:
     """(max r_i, max e_i) per copy over the free DOFs of ``d`` for the forces f, tau (inf where a
     force is not finite)."""
     m = scene.model
-    K = relaxation(m.dtype)
+    kern = relaxation(m.dtype)
     force = wp.zeros(m.n_copies, dtype=m.dtype, device=m.device)
     disp = wp.zeros(m.n_copies, dtype=m.dtype, device=m.device)
-    wp.launch(K.residual_measures, dim=m.n_nodes + m.n_frames, device=m.device, inputs=[d, f, tau, force, disp])
+    wp.launch(kern.residual_measures, dim=m.n_nodes + m.n_frames, device=m.device, inputs=[d, f, tau, force, disp])
     return force.numpy().astype(np.float64), disp.numpy().astype(np.float64)
 
 

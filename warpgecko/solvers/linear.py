@@ -85,8 +85,8 @@ class TreeSolver:
         self._node_start = np.array([sl.start for sl in m.copy_slices("node")])
         self._frame_start = np.array([sl.start for sl in m.copy_slices("frame")])
         dev, t = m.device, m.types
-        self._k = K = tree_solve(m.dtype)
-        f = K.Forest()
+        self._k = kern = tree_solve(m.dtype)
+        f = kern.Forest()
 
         def i32(a):
             return wp.array(np.ascontiguousarray(a, dtype=np.int32), dtype=wp.int32, device=dev)
@@ -96,8 +96,8 @@ class TreeSolver:
         f.chain_start, f.members, f.level_chains = i32(chain_start), i32(members), i32(level_chains)
         self.forest = f
         n = max(S, 1)
-        self._G, self._U = wp.zeros(n, dtype=K.mat66, device=dev), wp.zeros(n, dtype=K.mat66, device=dev)
-        self._y, self._u, self._xs = (wp.zeros(n, dtype=K.vec6, device=dev) for _ in range(3))
+        self._G, self._U = wp.zeros(n, dtype=kern.mat66, device=dev), wp.zeros(n, dtype=kern.mat66, device=dev)
+        self._y, self._u, self._xs = (wp.zeros(n, dtype=kern.vec6, device=dev) for _ in range(3))
         self._ok, self._sign = wp.zeros(n, dtype=wp.int32, device=dev), wp.zeros(n, dtype=wp.int32, device=dev)
         self._rhs = wp.zeros(pat.n_groups, dtype=t.vec3, device=dev)
         self._x = wp.zeros(pat.n_groups, dtype=t.vec3, device=dev)
@@ -109,17 +109,17 @@ class TreeSolver:
     def solve(self, blocks: wp.array, rhs: np.ndarray) -> TreeSolution:
         """Solve K_ff x_f = rhs_f for every copy: ``blocks`` as ``TangentPattern.assemble`` returns
         them, ``rhs`` over all DOFs (n_dofs; its clamped entries are ignored)."""
-        m, K, f, dev = self.scene.model, self._k, self.forest, self.scene.model.device
+        m, kern, f, dev = self.scene.model, self._k, self.forest, self.scene.model.device
         self._rhs.assign(np.asarray(rhs, dtype=m.types.np).reshape(-1, 3))
         self._x.zero_()
         for lv in reversed(range(len(self.level_sizes))):
-            wp.launch(K.factor, dim=self.level_sizes[lv], device=dev,
+            wp.launch(kern.factor, dim=self.level_sizes[lv], device=dev,
                       inputs=[f, blocks, self._rhs, int(self.level_first[lv]), self.tiny],
                       outputs=[self._G, self._y, self._U, self._u, self._ok, self._sign])
         for lv in range(len(self.level_sizes)):
-            wp.launch(K.back, dim=self.level_sizes[lv], device=dev,
+            wp.launch(kern.back, dim=self.level_sizes[lv], device=dev,
                       inputs=[f, int(self.level_first[lv]), self._G, self._y], outputs=[self._xs, self._x])
-        wp.launch(K.backward_error, dim=self.pattern.n_groups, device=dev,
+        wp.launch(kern.backward_error, dim=self.pattern.n_groups, device=dev,
                   inputs=[self._indptr, self._indices, blocks, self._x, self._rhs, self._group_free],
                   outputs=[self._error])
         B, S = m.n_copies, self.n_supernodes
