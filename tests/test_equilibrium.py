@@ -126,3 +126,18 @@ def test_tip_error_falls_at_second_order(error):
     rates = np.log2(e[:-1] / e[1:])
     assert e[-1] < 1e-3
     assert np.all((rates > 1.8) & (rates < 2.2)), (e, rates)
+
+
+def test_follow_under_displacement_control_moves_the_clamp():
+    """``follow`` with ``displacement_setter``: an unloaded cantilever whose clamp moves by u along
+    a direction is translated rigidly by u (nm), with no reaction."""
+    from warpgecko.protocol import displacement_setter
+
+    c = cantilever(8)
+    m = c.model
+    steps = follow(Newton(c.scene), m.state(), m.control(), [10.0, 25.0], setter=displacement_setter((0, 0.6, 0.8)))
+    x0 = m.host["node_X0"]
+    for step, u in zip(steps, (10.0, 25.0)):
+        np.testing.assert_allclose(step.state.positions() - x0, np.broadcast_to(u * np.array([0, 0.6, 0.8]), x0.shape),
+                                   atol=1e-9)
+        assert np.abs(step.reactions[0][0]).max() < 1e-9

@@ -8,11 +8,9 @@ recorded step (the intermediate ones too) keeps the solver's statistics and the 
 """
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
-import numpy as np
 from tqdm.auto import tqdm
 
 from .solvers.result import NotConverged, SolveResult
@@ -81,22 +79,3 @@ def follow(solver, state, control, values: Sequence[float], setter: Callable = s
             increment = 0.5 * (value - last_value)
         bar.set_postfix(value=f"{target:.4g}", it=res.iterations, res=f"{res.max_residual:.1e}")
     return steps
-
-
-@dataclass
-class Timer:
-    """Wall-clock seconds of a block: ``with Timer() as t: ...; t.s``."""
-
-    s: float = 0.0
-
-    def __enter__(self):
-        self._t0 = time.perf_counter()
-        return self
-
-    def __exit__(self, *exc):
-        self.s = time.perf_counter() - self._t0
-
-
-def reaction_along(step: LoadStep, direction, clamp: int = 0) -> np.ndarray:
-    """Reaction force of clamp ``clamp`` projected on ``direction``, per copy (nN)."""
-    return step.reactions[clamp][0] @ np.asarray(direction, dtype=float)
