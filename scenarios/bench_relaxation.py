@@ -65,8 +65,8 @@ def throughput(c, method, iterations):
 
     m = c.model
     R = Relaxation(c.scene, method=method, tol=1e-8, max_iter=8, chunk=iterations)
-    R.solve(m.state(), m.control())  # compiles, captures the graph
-    R.st.assign(m.state())
+    R.solve(c.scene.state(), c.scene.control())  # compiles, captures the graph
+    R.st.assign(c.scene.state())
     R._reset_dynamics()
     R.slots.unconverged.fill_(1)
     R.it.zero_()
@@ -87,10 +87,9 @@ def kernel_time(c, method, bodies=50):
 
     from warpgecko import Relaxation
 
-    m = c.model
     R = Relaxation(c.scene, method=method, tol=1e-8, max_iter=8, chunk=8)
-    R.solve(m.state(), m.control())
-    R.st.assign(m.state())
+    R.solve(c.scene.state(), c.scene.control())
+    R.st.assign(c.scene.state())
     R._reset_dynamics()
     wp.timing_begin(cuda_filter=wp.TIMING_KERNEL)
     for _ in range(bodies):
@@ -106,11 +105,10 @@ def kernel_time(c, method, bodies=50):
 def solve_time(c, method, tol, max_iter):
     from warpgecko import Relaxation
 
-    m = c.model
     R = Relaxation(c.scene, method=method, tol=tol, max_iter=max(max_iter, 8))
-    R.solve(m.state(), m.control(), max_iter=8)  # compile and capture outside the timing
+    R.solve(c.scene.state(), c.scene.control(), max_iter=8)  # compile and capture outside the timing
     t0 = time.perf_counter()
-    r = R.solve(m.state(), m.control())
+    r = R.solve(c.scene.state(), c.scene.control())
     return time.perf_counter() - t0, r
 
 
@@ -120,7 +118,7 @@ def newton_reference(n_nodes):
 
     c = cantilever_scene(n_nodes, 1, "cpu")
     t0 = time.perf_counter()
-    steps = follow(Newton(c.scene), c.model.state(), c.model.control(), np.linspace(0.2, 1.0, 5))
+    steps = follow(Newton(c.scene), c.scene.state(), c.scene.control(), np.linspace(0.2, 1.0, 5))
     wall = time.perf_counter() - t0
     return wall, sum(s.result.iterations for s in steps), steps[-1].state.positions()
 
@@ -252,7 +250,7 @@ def compare_cpu_gpu(device) -> dict:
                            force_scale=5.4, length_scale=400.0)
             # as tight as round-off allows: the comparison then measures the devices, not the tolerance
             tol = max(1e-11, 3.0 * sc.roundoff_floor())
-            r = Relaxation(sc, method="viscous", tol=tol).solve(sc.model.state(), sc.model.control())
+            r = Relaxation(sc, method="viscous", tol=tol).solve(sc.state(), sc.control())
             xs.append((r.converged, r.state.positions(), r.iterations))
         size = np.ptp(xs[0][1], axis=0).max()
         out[name] = {"max_diff_rel": float(np.abs(xs[0][1] - xs[1][1]).max() / size),

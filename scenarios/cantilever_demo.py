@@ -49,10 +49,9 @@ def main(argv=None) -> int:
     EI = 2.0 * np.pi * 100.0**4 / 64.0
     P = args.load * EI / L**2
     c = cantilever(args.elements, length=L, tip_force=(0.0, 0.0, -P), device=device)
-    m = c.model
-    relax = Relaxation(c.scene, tol=1e-9).solve(m.state(), m.control()).require()
+    relax = Relaxation(c.scene, tol=1e-9).solve(c.scene.state(), c.scene.control()).require()
     newton_scene = cantilever(args.elements, length=L, tip_force=(0.0, 0.0, -P), device="cpu").scene
-    steps = follow(Newton(newton_scene), newton_scene.model.state(), newton_scene.model.control(),
+    steps = follow(Newton(newton_scene), newton_scene.state(), newton_scene.control(),
                    np.linspace(0.2, 1.0, 5))
     x_r, x_n = relax.state.positions(), steps[-1].state.positions()
     tip_r, tip_n = x_r[c.tip_nodes[0]], x_n[c.tip_nodes[0]]

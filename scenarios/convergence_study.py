@@ -50,14 +50,14 @@ def main(argv=None) -> int:
         for name in args.cases:
             build, meshes, n_ref = CASES[name]
             scene, tip = build(n_ref)
-            ref = Newton(scene).solve(scene.model.state(), scene.model.control()).require().state.positions()[tip]
+            ref = Newton(scene).solve(scene.state(), scene.control()).require().state.positions()[tip]
             for route in ROUTES:
                 for n in meshes:
                     scene, tip = build(n)
                     t0 = time.perf_counter()
                     res = default_routes(scene)[route]()
                     wall = time.perf_counter() - t0
-                    est = Newton(scene).error_estimate(res.state, scene.model.control()).max()
+                    est = Newton(scene).error_estimate(res.state, scene.control()).max()
                     row = {"case": name, "route": route, "n_elements": n, "converged": bool(res.converged),
                            "method": res.method, "message": res.message,
                            "tip_error_over_L": float(np.linalg.norm(res.state.positions()[tip] - ref) / L),

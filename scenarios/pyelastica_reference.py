@@ -393,7 +393,7 @@ def warpgecko_tip(n_elements: int, length: float = 1000.0, d: float = 100.0, E: 
 
     c = cantilever(n_elements, length=length, tip_force=tip_force, section=Section.circle(d, nu),
                    material=Material(E, nu))
-    steps = follow(Newton(c.scene), c.model.state(), c.model.control(), np.linspace(0, 1, load_steps + 1)[1:])
+    steps = follow(Newton(c.scene), c.scene.state(), c.scene.control(), np.linspace(0, 1, load_steps + 1)[1:])
     return np.asarray(steps[-1].state.positions()[c.tip_nodes[0]], dtype=np.float64)
 
 

@@ -99,9 +99,8 @@ def default_routes(scene) -> dict:
     from .protocol import follow
     from .solvers import Newton, Relaxation, RelaxThenNewton
 
-    m = scene.model
     return {
-        "newton": lambda: follow(Newton(scene), m.state(), m.control(), np.linspace(0.1, 1.0, 10))[-1].result,
-        "route": lambda: RelaxThenNewton.on(scene).solve(m.state(), m.control()),
-        "relax": lambda: Relaxation(scene).solve(m.state(), m.control()),
+        "newton": lambda: follow(Newton(scene), scene.state(), scene.control(), np.linspace(0.1, 1.0, 10))[-1].result,
+        "route": lambda: RelaxThenNewton.on(scene).solve(scene.state(), scene.control()),
+        "relax": lambda: Relaxation(scene).solve(scene.state(), scene.control()),
     }

@@ -265,7 +265,7 @@ class Pulloff:
         self._phase_z = {}
         self._bar = Progress("spatula pull-off", self._plan(0.0), enabled=self.progress)
         try:
-            state = self.sp.model.state() if state is None else state
+            state = self.sp.scene.state() if state is None else state
             rows = [self.solve(0.0, state, "approach")]
             # 1. approach until zipped
             floor = -self.sp.clamp_height0 + 0.05 * p.L_sp

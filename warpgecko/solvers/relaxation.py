@@ -97,7 +97,7 @@ class Relaxation:
         sc, m = self.scene, self.scene.model
         t, dev, dtype = m.types, m.device, m.dtype
         K = self._k = relaxation(dtype)
-        self.st = m.state()
+        self.st = sc.state()
         self.ctl = sc.control()
         self._default_ctl = sc.control()  # activations a given control lacks take their defaults
         z3 = lambda n: wp.zeros(n, dtype=t.vec3, device=dev)  # noqa: E731
