@@ -26,6 +26,14 @@ D_EQ_FACTOR = 15.0 ** (-1.0 / 6.0)
 ATTRACTION = "attraction"
 
 
+def _per_copy(name: str, value, n_copies: int) -> np.ndarray:
+    """A positive parameter as one value per copy (given as one value or one per copy)."""
+    a = positive(name, value)
+    if a.ndim > 1 or a.size not in (1, n_copies):
+        raise ValueError(f"{name} must be one value or one per copy ({n_copies},); got shape {a.shape}")
+    return np.broadcast_to(a.reshape(-1), (n_copies,)).astype(float)
+
+
 def gauss_points(n: int) -> tuple[np.ndarray, np.ndarray]:
     """Gauss-Legendre abscissae on [0, 1] and weights summing to 1."""
     x, w = np.polynomial.legendre.leggauss(n)
@@ -34,8 +42,10 @@ def gauss_points(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 class PadAdhesion(Effect):
     """Adhesion of the pad ``edges`` (copy-local indices, ``Model.each_copy``); ``width(S)`` (nm)
-    gives the pad width at reference arc length S, ``edge_S`` the (S_i, S_j) of each edge (shape
-    (n, 2), or (n_copies, n, 2) with each copy's own); h (nm), A_H (aJ), r0 (nm). ``quadrature``:
+    gives the pad width at reference arc length S (or a list of such functions, one per copy),
+    ``edge_S`` the (S_i, S_j) of each edge (shape (n, 2), or (n_copies, n, 2) with each copy's
+    own); h (nm), A_H (aJ), r0 (nm) and d_c (nm): one value, or one per copy (n_copies,).
+    ``self.h``, ``self.A_H``, ``self.r0`` hold the per-copy values. ``quadrature``:
     'exact' (the element's volume integral in closed form, with the width at the element midpoint)
     or 'gauss' (``n_gauss`` points per element, as in the paper). ``edges`` (global) and ``quad_S``
     are ordered copy by copy. The attractive part of the law is scaled per copy by the Control's
@@ -43,15 +53,16 @@ class PadAdhesion(Effect):
 
     activations = {ATTRACTION: 1.0}
 
-    def __init__(self, model, edges, edge_S, width, h: float, A_H: float = 0.1, r0: float = 0.4,
-                 variant: str = "paper", quadrature: str = "exact", n_gauss: int = 2, d_c: float | None = None):
+    def __init__(self, model, edges, edge_S, width, h, A_H=0.1, r0=0.4, variant: str = "paper",
+                 quadrature: str = "exact", n_gauss: int = 2, d_c=None):
         super().__init__(model)
         self.variant = choice("adhesion variant", variant, VARIANTS)
         self.quadrature = choice("adhesion quadrature", quadrature, QUADRATURES)
-        h = float(positive("h (pad thickness, nm)", h))
-        A_H = float(positive("A_H (Hamaker constant, aJ)", A_H))
-        r0 = float(positive("r0 (LJ equilibrium spacing, nm)", r0))
-        d_c = 0.5 * D_EQ_FACTOR * r0 if d_c is None else float(positive("d_c (regularisation distance, nm)", d_c))
+        B = model.n_copies
+        h = _per_copy("h (pad thickness, nm)", h, B)
+        A_H = _per_copy("A_H (Hamaker constant, aJ)", A_H, B)
+        r0 = _per_copy("r0 (LJ equilibrium spacing, nm)", r0, B)
+        d_c = 0.5 * D_EQ_FACTOR * r0 if d_c is None else _per_copy("d_c (regularisation distance, nm)", d_c, B)
         edges = model.each_copy("edge", edges)
         try:
             S = np.broadcast_to(np.asarray(edge_S, dtype=float), edges.shape + (2,)).reshape(-1, 2)
@@ -61,16 +72,23 @@ class PadAdhesion(Effect):
         edges = edges.ravel()
         xi, wg = gauss_points(int(n_gauss)) if self.quadrature == "gauss" else (np.array([0.5]), np.array([1.0]))
         Sg = S[:, :1] + xi[None, :] * (S[:, 1:] - S[:, :1])
-        omega = np.asarray(width(Sg), dtype=float) * wg[None, :] * np.abs(S[:, 1:] - S[:, :1])
+        widths = list(width) if isinstance(width, (list, tuple)) else [width] * B
+        if len(widths) != B or not all(callable(w) for w in widths):
+            raise ValueError(f"width must be a function of S (nm) or a list of {B} such functions, one per copy")
+        copy = model.host["edge_copy"][edges]
+        w_S = np.empty_like(Sg)
+        for c, w in enumerate(widths):
+            w_S[copy == c] = np.asarray(w(Sg[copy == c]), dtype=float)
+        omega = w_S * wg[None, :] * np.abs(S[:, 1:] - S[:, :1])
         positive("pad width w(S) at the quadrature points (nm)", omega)
         self.kernels = adhesion(model.dtype, self.variant == "consistent", self.quadrature == "exact")
         t, dev, n = model.types, model.device, len(edges)
         p = self.kernels.PadParams()
-        p.a = wp.full(n, model.dtype(A_H / (2.0 * np.pi * r0**3)), dtype=model.dtype, device=dev)
-        p.r0 = wp.full(n, model.dtype(r0), dtype=model.dtype, device=dev)
-        p.d_c = wp.full(n, model.dtype(d_c), dtype=model.dtype, device=dev)
-        p.copy = wp.array(model.host["edge_copy"][edges], dtype=wp.int32, device=dev)
-        p.h = wp.full(n, model.dtype(h), dtype=model.dtype, device=dev)
+        p.a = wp.array((A_H / (2.0 * np.pi * r0**3))[copy].astype(t.np), dtype=model.dtype, device=dev)
+        p.r0 = wp.array(r0[copy].astype(t.np), dtype=model.dtype, device=dev)
+        p.d_c = wp.array(d_c[copy].astype(t.np), dtype=model.dtype, device=dev)
+        p.copy = wp.array(copy, dtype=wp.int32, device=dev)
+        p.h = wp.array(h[copy].astype(t.np), dtype=model.dtype, device=dev)
         p.xi = wp.array(np.broadcast_to(xi, (n, len(xi))).astype(t.np), dtype=model.dtype, device=dev)
         p.omega = wp.array(omega.astype(t.np), dtype=model.dtype, device=dev)
         self.params, self.edges, self.h, self.A_H, self.r0 = p, edges, h, A_H, r0
@@ -89,8 +107,9 @@ class PadAdhesion(Effect):
         element's capacity max|T| x area; estimated as 1e4 eps of it."""
         from ..gecko.lennard_jones import max_attraction
 
-        area = float(np.sum(self.params.omega.numpy(), axis=1).max())
-        return 1e4 * float(np.finfo(self.model.types.np).eps) * max_attraction(self.A_H, self.r0)[0] * area
+        area = np.sum(self.params.omega.numpy(), axis=1)
+        capacity = max_attraction(self.A_H, self.r0)[0][self.params.copy.numpy()] * area
+        return 1e4 * float(np.finfo(self.model.types.np).eps) * float(capacity.max())
 
     def energy(self, state, control):
         return super().energy(state, control) if self.variant == "consistent" else None

@@ -116,15 +116,27 @@ class SpatulaParams:
         return np.concatenate([pad, shaft])
 
 
+#: parameters every copy of one batch shares (the mesh and the adhesion law's discretisation)
+BATCH_SHARED = ("n_pad", "n_shaft", "n_gauss", "adhesion", "quadrature")
+
+
 @dataclass
 class Spatula:
+    """A spatula scene of one or more copies; ``params`` is copy 0's, ``copy_params`` every copy's.
+    ``S``: reference arc length of each node of copy 0 (nm; ``copy_S``: every copy's, shape
+    (n_copies, n_nodes)); ``clamp_height0``: copy 0's clamp height of the initial (straight, free)
+    state (nm; ``clamp_heights0``: every copy's)."""
+
     params: SpatulaParams
     scene: Scene
     adhesion: PadAdhesion
     clamp: Clamp
-    S: np.ndarray  # reference arc length of each node of one copy, nm
+    S: np.ndarray
     clamp_nodes: np.ndarray  # per copy
-    clamp_height0: float  # clamp height of the initial (straight, free) state, nm
+    clamp_height0: float
+    copy_params: tuple = ()
+    copy_S: np.ndarray | None = None
+    clamp_heights0: np.ndarray | None = None
 
     @property
     def model(self) -> Model:
@@ -144,16 +156,34 @@ def spatula_network(p: SpatulaParams) -> tuple[RodNetwork, int]:
     return net, bf
 
 
-def build_spatula(params: SpatulaParams | None = None, copies: int = 1, dtype="float64", device=None) -> Spatula:
-    """The spatula scene: elasticity, pad adhesion (``params.adhesion``) and the shaft-end clamp."""
-    p = params or SpatulaParams()
-    net, bf = spatula_network(p)
-    model = Model(net, copies=copies, dtype=dtype, device=device)
-    S = p.node_S()
-    edge_S = np.column_stack([S[:p.n_pad], S[1:p.n_pad + 1]])
-    adh = PadAdhesion(model, np.arange(p.n_pad), edge_S, p.width, p.h, p.A_H, p.r0, p.adhesion, p.quadrature,
-                      p.n_gauss)
+def build_spatula(params: SpatulaParams | list[SpatulaParams] | None = None, copies: int = 1, dtype="float64",
+                  device=None) -> Spatula:
+    """The spatula scene: elasticity, pad adhesion (``params.adhesion``) and the shaft-end clamp.
+    ``params``: one ``SpatulaParams`` (repeated ``copies`` times) or a list, one per copy, which
+    may differ in everything but ``BATCH_SHARED`` (the mesh and the adhesion's discretisation)."""
+    if isinstance(params, (list, tuple)):
+        ps = list(params)
+        if not ps or not all(isinstance(q, SpatulaParams) for q in ps):
+            raise ValueError("params must be a SpatulaParams or a non-empty list of SpatulaParams")
+        for name in BATCH_SHARED:
+            values = {getattr(q, name) for q in ps}
+            if len(values) > 1:
+                raise ValueError(f"the copies of one batch must share {name} (got {sorted(map(str, values))}); "
+                                 "run copies that differ in it in separate batches")
+    else:
+        ps = [params or SpatulaParams()] * positive_int("copies", copies)
+    built = {}
+    for q in ps:
+        if q not in built:
+            built[q] = spatula_network(q)
+    nets = [built[q][0] for q in ps]
+    p, (net, bf) = ps[0], built[ps[0]]
+    model = Model(nets, dtype=dtype, device=device)
+    S_all = np.array([q.node_S() for q in ps])
+    edge_S = np.stack([S_all[:, :p.n_pad], S_all[:, 1:p.n_pad + 1]], axis=-1)
+    adh = PadAdhesion(model, np.arange(p.n_pad), edge_S, [q.width for q in ps], [q.h for q in ps],
+                      [q.A_H for q in ps], [q.r0 for q in ps], p.adhesion, p.quadrature, p.n_gauss)
     clamp = Clamp(model, nodes=[net.n_nodes - 1], frames=[bf])
-    clamp_nodes = clamp.nodes
     scene = Scene(model, [Elasticity(model), adh], [clamp], force_scale=1.0, length_scale=p.L_sp)
-    return Spatula(p, scene, adh, clamp, S, clamp_nodes, float(net.arrays()["node_X0"][-1, 2]))
+    heights = np.array([float(built[q][0].arrays()["node_X0"][-1, 2]) for q in ps])
+    return Spatula(p, scene, adh, clamp, S_all[0], clamp.nodes, float(heights[0]), tuple(ps), S_all, heights)
