@@ -56,7 +56,7 @@ def relaxation(dtype) -> SimpleNamespace:
         frame_copy: wp.array(dtype=wp.int32)
         frame_mass: wp.array(dtype=dtype)
         frame_length: wp.array(dtype=dtype)  # s_i of the rotations (nm)
-        mass_factor: wp.array(dtype=dtype)  # [c]: the masses are c x the Gershgorin stiffness
+        mass_factor: wp.array(dtype=dtype)  # per copy c_b: the masses are c_b x the Gershgorin stiffness
         inv_force_scale: dtype
         inv_moment_scale: dtype
         inv_length_scale: dtype
@@ -72,20 +72,22 @@ def relaxation(dtype) -> SimpleNamespace:
         flag: wp.array2d(dtype=wp.int32)  # kinetic reset happened in this slot
         valid: wp.array2d(dtype=wp.int32)  # the copy's measures were taken in this slot
         frozen: wp.array2d(dtype=wp.int32)  # [slot % 2, copy]: the copy stopped at a converged iterate
-        tol: wp.array(dtype=vec2)  # [(force tolerance, displacement tolerance)] of the in-loop check
+        tol: wp.array(dtype=vec2)  # per copy: (force tolerance, displacement tolerance) of the in-loop check
         unconverged: wp.array(dtype=wp.int32)  # copies still moving, per slot
-        bad: wp.array(dtype=wp.int32)  # per copy: a non-finite force was met
+        bad: wp.array(dtype=wp.int32)  # per copy: a non-finite force was met (the copy stops)
         bad_any: wp.array(dtype=wp.int32)
+        hold: wp.array(dtype=wp.int32)  # per copy: held by the host (converged, failed, not asked for)
+        iters: wp.array(dtype=wp.int32)  # per copy: iterations it moved
 
     @wp.func
     def copy_status(s: Slots, slot: int, b: int):
         """0: copy b moves on; 1: it stopped earlier; 2: the iterate measured in the previous slot
         met both tolerances, so this iteration takes the copy back to it (kinetic, viscous) or keeps
         it there (FIRE) and stops it."""
-        if s.frozen[(slot + 1) % 2, b] != 0:
+        if s.frozen[(slot + 1) % 2, b] != 0 or s.hold[b] != 0 or s.bad[b] != 0:
             return 1
         prev = (slot + 3) % 4
-        t = s.tol[0]
+        t = s.tol[b]
         if s.valid[prev, b] != 0 and s.res[prev, b] <= t[0] and s.disp[prev, b] <= t[1]:
             return 2
         return 0
@@ -105,16 +107,17 @@ def relaxation(dtype) -> SimpleNamespace:
             s.aux2[nxt, tid] = dtype(0.0)
             s.flag[nxt, tid] = 0
             s.valid[nxt, tid] = 0
+            sums = s.ke[prev, tid] + s.res[prev, tid] + s.disp[prev, tid] + s.aux0[prev, tid] + s.aux1[prev, tid] \
+                + s.aux2[prev, tid]
+            if not wp.isfinite(sums):  # a non-finite force reaches the copy's sums: it stops
+                s.bad[tid] = 1
+                s.bad_any[0] = 1
             status = copy_status(s, slot, tid)
             s.frozen[slot % 2, tid] = wp.where(status != 0, 1, 0)
             if status == 0:
                 s.valid[slot, tid] = 1
+                s.iters[tid] = s.iters[tid] + 1
                 wp.atomic_add(s.unconverged, slot, 1)
-            sums = s.ke[prev, tid] + s.res[prev, tid] + s.disp[prev, tid] + s.aux0[prev, tid] + s.aux1[prev, tid] \
-                + s.aux2[prev, tid]
-            if not wp.isfinite(sums):  # a non-finite force reaches the copy's sums
-                s.bad[tid] = 1
-                s.bad_any[0] = 1
         if tid == 0:
             s.unconverged[nxt] = 0
 
@@ -124,9 +127,11 @@ def relaxation(dtype) -> SimpleNamespace:
         under the generalized force g (module docstring)."""
         a = wp.length(g)
         if tid < d.n_nodes:
-            return a * d.inv_force_scale, a * d.mass_factor[0] / d.node_mass[tid] * d.inv_length_scale
+            c = d.mass_factor[d.node_copy[tid]]
+            return a * d.inv_force_scale, a * c / d.node_mass[tid] * d.inv_length_scale
         k = tid - d.n_nodes
-        return a * d.inv_moment_scale, a * d.frame_length[k] * d.mass_factor[0] / d.frame_mass[k] * d.inv_length_scale
+        c = d.mass_factor[d.frame_copy[k]]
+        return a * d.inv_moment_scale, a * d.frame_length[k] * c / d.frame_mass[k] * d.inv_length_scale
 
     @wp.func
     def measure(d: Dofs, s: Slots, slot: int, b: int, tid: int, g: vec3):
@@ -378,7 +383,7 @@ def relaxation(dtype) -> SimpleNamespace:
         iterate just measured (this slot) met the tolerances."""
         if s.frozen[slot % 2, b] != 0 or s.valid[slot, b] == 0:
             return False
-        t = s.tol[0]
+        t = s.tol[b]
         return not (s.res[slot, b] <= t[0] and s.disp[slot, b] <= t[1])
 
     @kernel
@@ -423,10 +428,11 @@ def relaxation(dtype) -> SimpleNamespace:
     @kernel
     def control(s: Slots, last_slot: int, n_body: int, max_iter: int,
                 it: wp.array(dtype=wp.int32), cond: wp.array(dtype=wp.int32)):
-        """Loop condition of the captured relaxation loop (one thread)."""
+        """Loop condition of the captured relaxation loop (one thread): it ends when no copy moves
+        (each stopped at a converged iterate, at a non-finite force, or is held) or after max_iter."""
         n = it[0] + n_body
         it[0] = n
-        if s.bad_any[0] != 0 or s.unconverged[last_slot] == 0 or n >= max_iter:
+        if s.unconverged[last_slot] == 0 or n >= max_iter:
             cond[0] = 0
 
     @kernel

@@ -67,7 +67,7 @@ def throughput(c, method, iterations):
     R = Relaxation(c.scene, method=method, tol=1e-8, max_iter=8, chunk=iterations)
     R.solve(m.state(), m.control())  # compiles, captures the graph
     R.st.assign(m.state())
-    R._reset_dynamics()
+    R._reset_dynamics(np.ones(m.n_copies, dtype=bool))
     R.slots.unconverged.fill_(1)
     R.it.zero_()
     R.cond.fill_(1)
@@ -91,7 +91,7 @@ def kernel_time(c, method, bodies=50):
     R = Relaxation(c.scene, method=method, tol=1e-8, max_iter=8, chunk=8)
     R.solve(m.state(), m.control())
     R.st.assign(m.state())
-    R._reset_dynamics()
+    R._reset_dynamics(np.ones(m.n_copies, dtype=bool))
     wp.timing_begin(cuda_filter=wp.TIMING_KERNEL)
     for _ in range(bodies):
         R._body()

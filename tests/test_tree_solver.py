@@ -130,8 +130,7 @@ def test_singular_tangent_is_reported_not_solved():
     full[lin.free] = 1.0
     sol = lin.tree.solve(wp.array(data.reshape(-1, 3), dtype=m.types.vec3), full)
     assert not sol.ok.any()
-    with pytest.warns(spla.MatrixRankWarning):
-        assert lin.solve(Ks, full[lin.free]) is None
+    assert lin.solve(Ks, full[lin.free]) is None  # SuperLU of the copy's block: exactly singular
     assert lin.fallbacks == 1
 
 
@@ -159,7 +158,7 @@ def test_loops_fall_back_to_sparse_lu():
     assert lin.method == "sparse LU" and lin.tree is None
     K = stiffness(scene, scene.state())
     b = np.random.default_rng(1).normal(size=len(lin.free))
-    assert np.array_equal(lin.solve(K, b), spla.spsolve(free_block(scene, K, lin.free).tocsc(), b))
+    assert np.array_equal(lin.solve(K, b), spla.splu(free_block(scene, K, lin.free).tocsc()).solve(b))
     r = Newton(scene).solve(scene.state(), scene.model.control())
     assert r.converged and r.iterations > 0
 

@@ -143,31 +143,50 @@ class Scene:
             self._measure = Measure(self)
         return self._measure(f, tau)[0]
 
-    def _position_bound(self) -> float:
-        """|x| (nm) up to which round-off is estimated: the reference geometry or L_s."""
-        return max(float(np.abs(self.model.host["node_X0"]).max()), self.length_scale)
+    def _per_copy_max(self, item: str, values) -> np.ndarray:
+        out = np.zeros(self.model.n_copies)
+        np.maximum.at(out, self.model.host[f"{item}_copy"], values)
+        return out
+
+    def _position_bounds(self) -> np.ndarray:
+        """Per copy the |x| (nm) up to which round-off is estimated: its reference geometry or L_s."""
+        return np.maximum(self._per_copy_max("node", np.abs(self.model.host["node_X0"]).max(axis=1)),
+                          self.length_scale)
+
+    def roundoff_floors(self) -> np.ndarray:
+        """Per copy the estimated force measure that round-off alone produces at equilibrium: a
+        position error of eps |x| on an edge of length L0 gives a strain eps |x|/L0 and a force
+        eps |x| C_s/L0 (nN); a rotation error eps gives a moment eps C_b/l (aJ); effects add their
+        own (``Effect.roundoff_floor``: one value or one per copy). Each copy's depends on its own
+        items only, so that its tolerances do not depend on the other copies of a batch."""
+        h, m = self.model.host, self.model
+        eps = float(np.finfo(m.types.np).eps)
+        xmax = self._position_bounds()
+        f = self._per_copy_max("edge", h["edge_Cs"].max(axis=1) * xmax[h["edge_copy"]] / h["edge_L0"])
+        mom = self._per_copy_max("hinge", h["hinge_Cb"].max(axis=1) / h["hinge_ell"]) if m.n_hinges else 0.0
+        effects = np.zeros(m.n_copies)
+        for e in self.effects:
+            effects = np.maximum(effects, np.broadcast_to(np.asarray(e.roundoff_floor(), dtype=float), m.n_copies))
+        return np.maximum(eps * np.maximum(f / self.force_scale, mom / (self.force_scale * self.length_scale)),
+                          effects / self.force_scale)
 
     def roundoff_floor(self) -> float:
-        """Estimated force measure that round-off alone produces at equilibrium: a position
-        error of eps |x| on an edge of length L0 gives a strain eps |x|/L0 and a force
-        eps |x| C_s/L0 (nN); a rotation error eps gives a moment eps C_b/l (aJ); effects add their
-        own (``Effect.roundoff_floor``)."""
-        h = self.model.host
+        """The largest of ``roundoff_floors`` (all copies)."""
+        return float(self.roundoff_floors().max())
+
+    def displacement_floors(self) -> np.ndarray:
+        """Per copy the estimated displacement measure that round-off alone produces at
+        equilibrium: position errors eps |x| leave at DOF i a residual of at most k_i eps max|x|
+        (k_i its Gershgorin stiffness, the row sum of |K_ij|), i.e. e_i <= eps max|x| / L_s,
+        whatever the stiffnesses; twice that for the rounding of the force arithmetic itself.
+        Effects' force floors divided by their own stiffness (force per range of the law) lie far
+        below it."""
         eps = float(np.finfo(self.model.types.np).eps)
-        xmax = self._position_bound()
-        f = float((h["edge_Cs"].max(axis=1) * xmax / h["edge_L0"]).max()) / self.force_scale
-        mom = float((h["hinge_Cb"].max(axis=1) / h["hinge_ell"]).max()) if self.model.n_hinges else 0.0
-        effects = max([e.roundoff_floor() for e in self.effects], default=0.0) / self.force_scale
-        return max(eps * max(f, mom / (self.force_scale * self.length_scale)), effects)
+        return 2.0 * eps * self._position_bounds() / self.length_scale
 
     def displacement_floor(self) -> float:
-        """Estimated displacement measure that round-off alone produces at equilibrium: position
-        errors eps |x| leave at DOF i a residual of at most k_i eps max|x| (k_i its Gershgorin
-        stiffness, the row sum of |K_ij|), i.e. e_i <= eps max|x| / L_s, whatever the stiffnesses;
-        twice that for the rounding of the force arithmetic itself. Effects' force floors divided by
-        their own stiffness (force per range of the law) lie far below it."""
-        eps = float(np.finfo(self.model.types.np).eps)
-        return 2.0 * eps * self._position_bound() / self.length_scale
+        """The largest of ``displacement_floors`` (all copies)."""
+        return float(self.displacement_floors().max())
 
     def energy(self, state, control) -> np.ndarray:
         """Total energy per copy (aJ) of the effects that have one."""

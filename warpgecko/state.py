@@ -33,6 +33,16 @@ class State:
             else:
                 self.aux[k] = wp.clone(a)
 
+    def assign_copies(self, other: "State", model, copies: np.ndarray) -> None:
+        """Copy x, q, v, w of the copies ``copies`` (boolean mask per copy) of ``model`` from
+        ``other``; the other copies and ``aux`` (which no solver changes) are left as they are."""
+        nodes, frames = copies[model.host["node_copy"]], copies[model.host["frame_copy"]]
+        for a, b, on in ((self.x, other.x, nodes), (self.v, other.v, nodes), (self.q, other.q, frames),
+                         (self.w, other.w, frames)):
+            h = a.numpy()
+            h[on] = b.numpy()[on]
+            a.assign(h)
+
     def positions(self) -> np.ndarray:
         return self.x.numpy().astype(np.float64)
 

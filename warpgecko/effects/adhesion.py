@@ -104,12 +104,14 @@ class PadAdhesion(Effect):
     def roundoff_floor(self) -> float:
         """The closed-form element integrals divide differences by (dz/d)^2 near the Taylor switch
         (TAYLOR = 1e-3), which amplifies round-off; measured on adhered pads: ~60 eps of the
-        element's capacity max|T| x area; estimated as 1e4 eps of it."""
+        element's capacity max|T| x area; estimated as 1e4 eps of it, per copy."""
         from ..gecko.lennard_jones import max_attraction
 
         area = np.sum(self.params.omega.numpy(), axis=1)
-        capacity = max_attraction(self.A_H, self.r0)[0][self.params.copy.numpy()] * area
-        return 1e4 * float(np.finfo(self.model.types.np).eps) * float(capacity.max())
+        copy = self.params.copy.numpy()
+        out = np.zeros(self.model.n_copies)
+        np.maximum.at(out, copy, max_attraction(self.A_H, self.r0)[0][copy] * area)
+        return 1e4 * float(np.finfo(self.model.types.np).eps) * out
 
     def energy(self, state, control):
         return super().energy(state, control) if self.variant == "consistent" else None

@@ -153,9 +153,9 @@ class Effect:
         returns how many switched (0 by default)."""
         return 0
 
-    def roundoff_floor(self) -> float:
+    def roundoff_floor(self):
         """Largest force (nN) that round-off alone can leave in this effect's terms at equilibrium
-        (0: negligible beside the rod's own); see Scene.roundoff_floor."""
+        (0: negligible beside the rod's own), one value or one per copy; see Scene.roundoff_floors."""
         return 0.0
 
     def apply(self, state, control, f, tau) -> None:

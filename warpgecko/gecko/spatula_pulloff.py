@@ -33,7 +33,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+import warp as wp
+
 from .. import so3
+from ..state import State
 from ..progress import Progress
 from ..effects.adhesion import ATTRACTION
 from ..solvers.result import NotConverged
@@ -95,43 +98,47 @@ class PulloffResult:
         return row.z - self.z_B
 
 
-class Pulloff:
-    """Runs the protocol on a ``Spatula`` with a ``solver`` (``Relaxation`` or the Newton route
-    ``RelaxThenNewton``, which relaxes the steps Newton cannot take: first touches, jumps)."""
+#: what ends one copy's run with its reason (in a batch the others go on); anything else is a bug
+COPY_FAILURES = (NotConverged, ValueError, ArithmeticError, np.linalg.LinAlgError)
 
-    def __init__(self, spatula, solver, config: PulloffConfig | None = None, progress=True):
-        self.sp, self.solver = spatula, solver
-        self.cfg = config or PulloffConfig()
-        self.ctl = spatula.scene.control()
-        self.progress = progress
-        self._bar = None  # the Progress of a run
+
+@dataclass
+class Request:
+    """What a copy's protocol asks for: the equilibrium at clamp displacement ``z`` (nm) from the
+    first of ``guesses`` or, where there are two, from the one with the smaller residual at z;
+    ``required``: a solve that fails ends the copy's run (else the protocol gets None: locating
+    a jump); ``attraction``: the factor on the law's attraction (``ATTRACTION``)."""
+
+    z: float
+    guesses: tuple
+    branch: str
+    required: bool
+    attraction: float
+
+
+class CopyProtocol:
+    """The pull-off protocol of one copy (module docstring) as a generator of ``Request``s:
+    ``run()`` yields a request and receives the ``Row`` solved for it (None where a request that
+    was not required did not converge), and returns the ``PulloffResult``. It knows no solver and
+    no other copy: ``drive`` runs any number of them in lockstep, one batched solve per round.
+    ``params``: the copy's ``SpatulaParams``; ``clamp_height0``: its initial clamp height (nm)."""
+
+    def __init__(self, config: PulloffConfig, params, clamp_height0: float, bar: Progress | None = None):
+        self.cfg, self.p, self.clamp_height0 = config, params, float(clamp_height0)
+        self.attraction = 1.0
+        self._bar = bar
         self._phase_z = {}  # clamp displacement of the first solve of each phase of the bar, nm
 
     # ------------------------------------------------------------------ one equilibrium
-    def measure(self, state):
-        sp = self.sp
-        (R, _), = sp.scene.reactions(state, self.ctl)
-        gap, _ = sp.adhesion.pad_state(state, self.ctl)
-        on = gap < self.cfg.contact_gap
-        front = float(sp.adhesion.quad_S[on].max()) if on.any() else 0.0
-        return float(R[0, 2]), float(on.sum() * sp.params.L_p / gap.size), front, float(gap.min())
-
-    def solve(self, z: float, guess, branch: str, required: bool = True) -> Row | None:
-        """The equilibrium at clamp displacement z from ``guess``. If no solver converges: raise,
-        or (``required=False``, used while locating a jump) return None."""
-        self.ctl.set_displacement((0.0, 0.0, z))
-        cap = None if required else self.cfg.locate_max_iter  # for relaxation, near a fold
-        res = self.solver.solve(guess, self.ctl, max_iter=cap)
-        if not res.converged:
-            if not required:
-                return None
-            raise NotConverged(f"{res.method} failed at clamp displacement {z:.4f} nm ({branch}): {res.message}")
-        P, adhered, front, gap = self.measure(res.state)
-        attraction = float(self.ctl.activation(ATTRACTION)[0])
-        if self._bar is not None:
-            self._tick(branch, z, f"{branch} z={z:8.2f} nm P={P:7.3f} nN it={res.iterations}")
-        return Row(z, P, branch, res.state, adhered, front, gap, res.iterations, res.max_residual, res.method,
-                   attraction)
+    def solve(self, z: float, guess, branch: str, required: bool = True, alternative=None):
+        """(generator) The equilibrium at clamp displacement z from ``guess`` (or ``alternative``,
+        where its residual at z is smaller): a Row, or None where ``required`` is False and the
+        solve did not converge."""
+        guesses = (guess,) if alternative is None else (guess, alternative)
+        row = yield Request(float(z), guesses, branch, required, self.attraction)
+        if row is not None and self._bar is not None:
+            self._tick(branch, z, f"{branch} z={z:8.2f} nm P={row.P:7.3f} nN it={row.iterations}")
+        return row
 
     # ------------------------------------------------------------------ progress bar
     def _plan(self, z: float) -> dict[str, int]:
@@ -140,13 +147,13 @@ class Pulloff:
         (``run``), the push to A (exact), the pull from A until the clamp stands higher than the
         straight spatula on its tip (L_sp + h + release_gap above the substrate: beyond that no part
         of the pad reaches it), and the push back over the pull's travel to B."""
-        cfg, p, z0 = self.cfg, self.sp.params, self._phase_z
-        top = p.L_sp + p.h + cfg.release_gap - self.sp.clamp_height0  # clamp displacement of the bound
+        cfg, p, z0 = self.cfg, self.p, self._phase_z
+        top = p.L_sp + p.h + cfg.release_gap - self.clamp_height0  # clamp displacement of the bound
         z_A = z0.get("pull A-E", z0.get("push B-A", z) + cfg.u_push)
         z_B = z0["push B-A"] + cfg.du if "push B-A" in z0 else z
         z_E = z0.get("push back E-B", top)
         steps = lambda travel, du: int(np.ceil(max(travel, 0.0) / du)) + 1  # noqa: E731
-        return {"approach": steps(self.sp.clamp_height0 - 0.05 * p.L_sp, cfg.du_approach),
+        return {"approach": steps(self.clamp_height0 - 0.05 * p.L_sp, cfg.du_approach),
                 "push B-A": steps(-cfg.u_push, cfg.du), "pull A-E": steps(top - z_A, cfg.du),
                 "push back E-B": steps(z_E - z_B, cfg.du) if cfg.push_back else 0}
 
@@ -190,31 +197,22 @@ class Pulloff:
         st.q.assign(so3.quat_mul(so3.quat_from_rotvec(s * dq), q1))
         return st
 
-    def _start(self, last: Row, prev: Row | None, z: float):
-        """The start of the step to z: the secant prediction, unless the last state itself has the
-        smaller residual there (after a zipping event the extrapolation would push the pad into
-        the substrate)."""
+    def _step(self, last: Row, prev: Row | None, z: float, branch: str):
+        """(generator) The step to z: from the secant prediction, unless the last state itself has
+        the smaller residual there (after a zipping event the extrapolation would push the pad
+        into the substrate)."""
         guess = self._predict(last, prev, z)
-        if guess is last.state:
-            return guess
-        self.ctl.set_displacement((0.0, 0.0, z))
-        return min((guess, last.state), key=self._residual_at)
-
-    def _residual_at(self, state) -> float:
-        sc = self.sp.scene
-        st = state.copy()
-        sc.apply_constraints(st, self.ctl)
-        return float(sc.residual(*sc.evaluate_forces(st, self.ctl)).max())
+        return (yield from self.solve(z, guess, branch, alternative=None if guess is last.state else last.state))
 
     # ------------------------------------------------------------------ a branch with jumps
     def advance(self, rows: list[Row], z_to: float, dz: float, branch: str, jump_label: str, after: str,
-                stop=None, on_jump=None, is_jump=None) -> tuple[list[Row], int | None]:
-        """Step from rows[-1] towards z_to by dz; at the first jump locate it and record the pair
-        (last stable row, jump marker, first row after it); then continue with branch ``after``.
-        ``stop(row)`` may end the walk early; ``on_jump()`` runs before the state after the jump is
-        solved. ``is_jump(lo, past)``, if given, decides from the last stable row and the equilibrium
-        past the jump under the unchanged law whether it is the jump sought; if not, the pair is
-        recorded with a "front jump" marker and the walk goes on along ``branch``.
+                stop=None, on_jump=None, is_jump=None):
+        """(generator) Step from rows[-1] towards z_to by dz; at the first jump locate it and record
+        the pair (last stable row, jump marker, first row after it); then continue with branch
+        ``after``. ``stop(row)`` may end the walk early; ``on_jump()`` runs before the state after
+        the jump is solved. ``is_jump(lo, past)``, if given, decides from the last stable row and the
+        equilibrium past the jump under the unchanged law whether it is the jump sought; if not, the
+        pair is recorded with a "front jump" marker and the walk goes on along ``branch``.
         Returns (rows, index of the last stable row before the jump, or None)."""
         last, prev = rows[-1], (rows[-2] if len(rows) > 1 and rows[-2].branch == rows[-1].branch else None)
         sgn = np.sign(z_to - last.z)
@@ -223,13 +221,13 @@ class Pulloff:
             if sgn * (z_to - last.z) <= 1e-9 or (stop is not None and stop(last)):
                 break
             z = last.z + sgn * min(dz, abs(z_to - last.z))
-            new = self.solve(z, self._start(last, prev, z), branch)
+            new = yield from self._step(last, prev, z, branch)
             if jump_at is None and self._jumped(last, new):
                 # locate the jump: lo stays on the branch; a midpoint that jumps, or whose solve does
                 # not converge (the slowing down next to a fold), lies beyond it and is not recorded
                 lo, z_hi = last, new.z
                 while abs(z_hi - lo.z) > self.cfg.locate_tol:
-                    mid = self.solve(0.5 * (lo.z + z_hi), lo.state, branch, required=False)
+                    mid = yield from self.solve(0.5 * (lo.z + z_hi), lo.state, branch, required=False)
                     if mid is None or self._jumped(lo, mid):
                         z_hi = 0.5 * (lo.z + z_hi)
                     else:
@@ -238,7 +236,7 @@ class Pulloff:
                 if rows[-1] is not lo:
                     rows.append(lo)
                 if is_jump is not None:
-                    past = self.solve(z_hi, new.state, branch)
+                    past = yield from self.solve(z_hi, new.state, branch)
                     if not is_jump(lo, past):
                         rows.append(Row(lo.z, lo.P, "front jump", lo.state, lo.adhered, lo.front, lo.min_gap, 0, 0.0,
                                         "jump", lo.attraction))
@@ -250,7 +248,7 @@ class Pulloff:
                                 lo.attraction))
                 if on_jump is not None:
                     on_jump()
-                after_row = self.solve(z_hi, new.state, after)  # first equilibrium past the jump
+                after_row = yield from self.solve(z_hi, new.state, after)  # first equilibrium past the jump
                 rows.append(after_row)
                 branch, last, prev = after, after_row, None
                 continue
@@ -259,79 +257,77 @@ class Pulloff:
         return rows, jump_at
 
     # ------------------------------------------------------------------ the protocol
-    def run(self, state=None) -> PulloffResult:
+    def _set_attraction(self, value: float) -> None:
+        self.attraction = float(value)
+
+    def run(self, state):
+        """(generator) The whole protocol from ``state`` (the copy's initial state)."""
         t0 = time.perf_counter()
-        cfg, p = self.cfg, self.sp.params
+        cfg, p = self.cfg, self.p
         self._phase_z = {}
-        self._bar = Progress("spatula pull-off", self._plan(0.0), enabled=self.progress)
-        try:
-            state = self.sp.model.state() if state is None else state
-            rows = [self.solve(0.0, state, "approach")]
-            # 1. approach until zipped
-            floor = -self.sp.clamp_height0 + 0.05 * p.L_sp
-            rows, _ = self.advance(rows, floor, cfg.du_approach, "approach", "jump-to-contact (approach)", "approach",
-                                   stop=lambda r: r.adhered >= cfg.zip_fraction * p.L_p)
-            if rows[-1].adhered < cfg.zip_fraction * p.L_p:
-                raise NotConverged("the pad did not zip onto the substrate during the approach")
-            approach = rows
-            # 2. state B: P = 0 on the adhered branch
-            B = self._find_zero(rows[-1])
-            z_B = B.z
-            out = [r for r in approach]
-            B.branch = "B"
-            out.append(B)
-            labels = {}
-            # 3. push to A, pull to release
-            rows, _ = self.advance([B], z_B + cfg.u_push, cfg.du, "B-A", "", "B-A")
-            out += rows[1:]
-            labels["A"] = len(out) - 1
-            rows[-1] = _relabel(rows[-1], "A-C")
-            rows, c = self.advance([rows[-1]], z_B + cfg.max_pull, cfg.du, "A-C", "jump-off", "C-E",
-                                   stop=lambda r: r.branch == "C-E" and r.min_gap > cfg.release_gap,
-                                   on_jump=lambda: self.ctl.set_activation(ATTRACTION, 0.0), is_jump=self._releases)
-            self.ctl.set_activation(ATTRACTION, 1.0)
-            if c is None or rows[-1].min_gap <= cfg.release_gap:
-                raise NotConverged(f"no jump-off and release within u = {cfg.max_pull} nm of state B")
-            rows.append(self.solve(rows[-1].z, rows[-1].state, "C-E"))  # E with the full law again
+        rows = [(yield from self.solve(0.0, state, "approach"))]
+        # 1. approach until zipped
+        floor = -self.clamp_height0 + 0.05 * p.L_sp
+        rows, _ = yield from self.advance(rows, floor, cfg.du_approach, "approach", "jump-to-contact (approach)",
+                                          "approach", stop=lambda r: r.adhered >= cfg.zip_fraction * p.L_p)
+        if rows[-1].adhered < cfg.zip_fraction * p.L_p:
+            raise NotConverged("the pad did not zip onto the substrate during the approach")
+        approach = rows
+        # 2. state B: P = 0 on the adhered branch
+        B = yield from self._find_zero(rows[-1])
+        z_B = B.z
+        out = [r for r in approach]
+        B.branch = "B"
+        out.append(B)
+        labels = {}
+        # 3. push to A, pull to release
+        rows, _ = yield from self.advance([B], z_B + cfg.u_push, cfg.du, "B-A", "", "B-A")
+        out += rows[1:]
+        labels["A"] = len(out) - 1
+        rows[-1] = _relabel(rows[-1], "A-C")
+        rows, c = yield from self.advance([rows[-1]], z_B + cfg.max_pull, cfg.du, "A-C", "jump-off", "C-E",
+                                          stop=lambda r: r.branch == "C-E" and r.min_gap > cfg.release_gap,
+                                          on_jump=lambda: self._set_attraction(0.0), is_jump=self._releases)
+        self._set_attraction(1.0)
+        if c is None or rows[-1].min_gap <= cfg.release_gap:
+            raise NotConverged(f"no jump-off and release within u = {cfg.max_pull} nm of state B")
+        rows.append((yield from self.solve(rows[-1].z, rows[-1].state, "C-E")))  # E with the full law again
+        base = len(out)
+        out += rows[1:]
+        labels["C"] = base + c - 1
+        labels["E"] = len(out) - 1
+        # 4. push back to B
+        if cfg.push_back:
+            rows, d = yield from self.advance([_relabel(rows[-1], "E-D")], z_B, cfg.du, "E-D", "jump-to-contact",
+                                              "D-B")
             base = len(out)
             out += rows[1:]
-            labels["C"] = base + c - 1
-            labels["E"] = len(out) - 1
-            # 4. push back to B
-            if cfg.push_back:
-                rows, d = self.advance([_relabel(rows[-1], "E-D")], z_B, cfg.du, "E-D", "jump-to-contact", "D-B")
-                base = len(out)
-                out += rows[1:]
-                if d is not None:
-                    labels["D"] = base + d - 1
-            labels["B"] = next(i for i, r in enumerate(out) if r.branch == "B")
-            self._bar.finish()
-        finally:
-            self._bar.close()
-            self._bar = None
-        return PulloffResult(out, z_B, self.sp.clamp_height0 + z_B, labels, time.perf_counter() - t0)
+            if d is not None:
+                labels["D"] = base + d - 1
+        labels["B"] = next(i for i, r in enumerate(out) if r.branch == "B")
+        return PulloffResult(out, z_B, self.clamp_height0 + z_B, labels, time.perf_counter() - t0)
 
-    def _find_zero(self, start: Row) -> Row:
-        """State B: P = 0 on the adhered branch. Steps towards P = 0 from ``start``; a sign change is
-        refined by secant steps alternating with bisection. A bracket that shrinks below 1e-4 nm
-        without |P| <= P_tol holds a jump (a further zipping event, not a zero): the search goes on
-        from the state past it."""
+    def _find_zero(self, start: Row):
+        """(generator) State B: P = 0 on the adhered branch. Steps towards P = 0 from ``start``; a
+        sign change is refined by secant steps alternating with bisection. A bracket that shrinks
+        below 1e-4 nm without |P| <= P_tol holds a jump (a further zipping event, not a zero): the
+        search goes on from the state past it."""
         cfg = self.cfg
         a = start
         for _ in range(cfg.max_steps):
             step = -cfg.du if a.P > 0 else cfg.du
-            b = self.solve(a.z + step, a.state, "approach")
+            b = yield from self.solve(a.z + step, a.state, "approach")
             if abs(b.P) <= cfg.P_tol:
                 return b
             if np.sign(b.P) != np.sign(a.P):
-                found = self._refine_zero(a, b)
+                found = yield from self._refine_zero(a, b)
                 if found is not None:
                     return found
             a = b
         raise NotConverged(f"state B (P = 0) not found within {cfg.max_steps} steps of {cfg.du} nm")
 
-    def _refine_zero(self, a: Row, b: Row) -> Row | None:
-        """The zero of P between rows a and b of opposite sign, or None where P jumps there."""
+    def _refine_zero(self, a: Row, b: Row):
+        """(generator) The zero of P between rows a and b of opposite sign, or None where P jumps there."""
         for k in range(200):
             lo, hi = sorted([a.z, b.z])
             if hi - lo < 1e-4:
@@ -339,11 +335,197 @@ class Pulloff:
             z = b.z - b.P * (b.z - a.z) / (b.P - a.P)
             if k % 2 or not lo < z < hi:
                 z = 0.5 * (lo + hi)
-            c = self.solve(z, a.state if abs(a.z - z) < abs(b.z - z) else b.state, "approach")
+            c = yield from self.solve(z, a.state if abs(a.z - z) < abs(b.z - z) else b.state, "approach")
             if abs(c.P) <= self.cfg.P_tol:
                 return c
             a, b = (a, c) if np.sign(c.P) != np.sign(a.P) else (b, c)
         return None
+
+
+class Pulloff:
+    """Runs the protocol on a ``Spatula`` (of one copy) with a ``solver`` (``Relaxation`` or the
+    Newton route ``RelaxThenNewton``, which relaxes the steps Newton cannot take: first touches,
+    jumps); ``run`` raises NotConverged where the protocol cannot go on. A spatula of several
+    copies: ``warpgecko.gecko.spatula_batch``."""
+
+    def __init__(self, spatula, solver, config: PulloffConfig | None = None, progress=True):
+        if spatula.model.n_copies != 1:
+            raise ValueError("Pulloff runs one copy; for a batch use warpgecko.gecko.spatula_batch")
+        self.sp, self.solver = spatula, solver
+        self.cfg = config or PulloffConfig()
+        self.ctl = spatula.scene.control()
+        self.progress = progress
+
+    def solve(self, z: float, guess, branch: str, required: bool = True) -> Row | None:
+        """The equilibrium at clamp displacement z (nm) from ``guess``. If the solver does not
+        converge: raise NotConverged, or (``required=False``) return None."""
+        row, = solve_requests(self.sp, self.solver, [Request(float(z), (guess,), branch, required, 1.0)],
+                              self.sp.model.state(), self.ctl, self.cfg)
+        if isinstance(row, NotConverged):
+            raise row
+        return row
+
+    def measure(self, state):
+        """(P nN, adhered length nm, front S nm, lowest gap nm) of ``state`` under the current control."""
+        return measure_copies(self.sp, state, self.ctl, self.cfg)[0]
+
+    def run(self, state=None) -> PulloffResult:
+        bar = Progress("spatula pull-off", {}, enabled=self.progress)
+        try:
+            proto = CopyProtocol(self.cfg, self.sp.params, self.sp.clamp_height0, bar)
+            bar.plan = proto._plan(0.0)
+            bar.order = list(bar.plan)
+            outcome = drive(self.sp, self.solver, [proto], state, self.cfg)[0]
+            if isinstance(outcome, Exception):
+                raise outcome
+            bar.finish()
+        finally:
+            bar.close()
+        return outcome
+
+
+def measure_copies(spatula, state, control, cfg: PulloffConfig) -> list[tuple[float, float, float, float]]:
+    """Per copy of ``spatula``: (P nN, adhered pad length nm, S of the adhered point farthest from
+    the tip nm, lowest gap nm) at ``state`` under ``control``. P is the clamp's reaction along +z;
+    the adhered length counts the quadrature points with gap < ``cfg.contact_gap``."""
+    sp, B = spatula, spatula.model.n_copies
+    (R, _), = sp.scene.reactions(state, control)
+    gap, _ = sp.adhesion.pad_state(state, control)
+    gap = gap.reshape(B, -1)
+    S = sp.adhesion.quad_S.reshape(B, -1)
+    out = []
+    for c in range(B):
+        on = gap[c] < cfg.contact_gap
+        front = float(S[c][on].max()) if on.any() else 0.0
+        L_p = (sp.copy_params[c] if sp.copy_params else sp.params).L_p
+        out.append((float(R[c, 2]), float(on.sum() * L_p / gap[c].size), front, float(gap[c].min())))
+    return out
+
+
+class _Batch:
+    """Moves per-copy states (each a one-copy ``State``) into and out of a batch ``State``."""
+
+    def __init__(self, model):
+        self.model = model
+        self.nodes, self.frames = model.copy_slices("node"), model.copy_slices("frame")
+
+    def assemble(self, states: list, into: State) -> None:
+        """``into`` <- the copies' states (None: keep that copy's part of ``into``)."""
+        if self.model.n_copies == 1:
+            if states[0] is not None:
+                into.assign(states[0])
+            return
+        for name, slices in (("x", self.nodes), ("v", self.nodes), ("q", self.frames), ("w", self.frames)):
+            arr = getattr(into, name)
+            h = arr.numpy()
+            for sl, st in zip(slices, states):
+                if st is not None:
+                    h[sl] = getattr(st, name).numpy()
+            arr.assign(h)
+
+    def split(self, state: State, copies) -> dict:
+        """One-copy States of ``copies`` of ``state``."""
+        if self.model.n_copies == 1:
+            return {0: state.copy()} if 0 in copies else {}
+        dev = self.model.device
+        hs = {k: getattr(state, k).numpy() for k in ("x", "v", "q", "w")}
+        return {c: State(*(wp.array(hs[k][sl], dtype=getattr(state, k).dtype, device=dev)
+                           for k, sl in (("x", self.nodes[c]), ("q", self.frames[c]), ("v", self.nodes[c]),
+                                         ("w", self.frames[c])))) for c in copies}
+
+
+def drive(spatula, solver, protocols: list[CopyProtocol], state=None, cfg: PulloffConfig | None = None,
+          on_round=None) -> list:
+    """Run one ``CopyProtocol`` per copy of ``spatula`` in lockstep: each round gathers every
+    running copy's request, solves them in one batched call of ``solver`` (``copies``: the copies
+    asking), and sends each copy its own Row. ``state``: the batch's initial state (default the
+    reference). Returns per copy its ``PulloffResult`` or the exception that ended its run (one
+    of ``COPY_FAILURES``, e.g. a ``NotConverged`` naming the solve; one copy's failure does not
+    stop the others).
+    ``on_round(n_running)`` is called after each round."""
+    m = spatula.model
+    B = m.n_copies
+    if len(protocols) != B:
+        raise ValueError(f"drive needs one protocol per copy ({B}); got {len(protocols)}")
+    cfg = cfg or protocols[0].cfg
+    batch = _Batch(m)
+    work = m.state() if state is None else state.copy()
+    initial = batch.split(work, range(B))
+    ctl = spatula.scene.control()
+    outcome: list = [None] * B
+    gens = [proto.run(initial[c]) for c, proto in enumerate(protocols)]
+    req: list = [None] * B
+
+    def advance(c, value):
+        try:
+            req[c] = gens[c].send(value)
+        except StopIteration as done:
+            req[c], outcome[c] = None, done.value
+        except COPY_FAILURES as exc:
+            req[c], outcome[c] = None, exc
+
+    for c in range(B):
+        advance(c, None)
+    while any(r is not None for r in req):
+        answers = solve_requests(spatula, solver, req, work, ctl, cfg, batch)
+        for c, ans in enumerate(answers):
+            if isinstance(ans, NotConverged):
+                gens[c].close()
+                req[c], outcome[c] = None, ans
+            elif req[c] is not None:
+                advance(c, ans)
+        if on_round is not None:
+            on_round(int(sum(r is not None for r in req)))
+    return outcome
+
+
+def solve_requests(spatula, solver, req: list, work, ctl, cfg: PulloffConfig, batch=None) -> list:
+    """One batched solve of the copies' requests ``req`` (None: a copy not asking) from ``work``
+    (the batch state, overwritten with the guesses) under ``ctl`` (set per copy): per copy its
+    Row, None (a request not required that did not converge, or no request) or a NotConverged
+    naming the failed solve of a required one."""
+    m = spatula.model
+    B = m.n_copies
+    batch = batch or _Batch(m)
+    asking = np.array([r is not None for r in req])
+    disp = np.zeros((B, 3))
+    act = ctl.activation(ATTRACTION)
+    for c in np.flatnonzero(asking):
+        disp[c, 2], act[c] = req[c].z, req[c].attraction
+    ctl.set_displacement(disp)
+    ctl.set_activation(ATTRACTION, act)
+    batch.assemble([r.guesses[0] if r is not None else None for r in req], work)
+    two = [c for c in np.flatnonzero(asking) if len(req[c].guesses) > 1]
+    if two:  # the guess with the smaller residual at the new clamp displacement
+        first = _residuals(spatula.scene, work, ctl)
+        alt = work.copy()
+        batch.assemble([req[c].guesses[1] if c in two else None for c in range(B)], alt)
+        second = _residuals(spatula.scene, alt, ctl)
+        batch.assemble([req[c].guesses[1] if c in two and second[c] < first[c] else None for c in range(B)], work)
+    limit = np.array([0 if r is None or r.required else cfg.locate_max_iter for r in req], dtype=np.int64)
+    res = solver.solve(work, ctl, max_iter=limit if limit.any() else None, copies=asking)
+    ok = res.copy_converged
+    measured = measure_copies(spatula, res.state, ctl, cfg)
+    states = batch.split(res.state, [c for c in np.flatnonzero(asking) if ok[c]])
+    methods = res.copy_method or [res.method] * B
+    out: list = [None] * B
+    for c in np.flatnonzero(asking):
+        r = req[c]
+        if ok[c]:
+            P, adhered, front, gap = measured[c]
+            out[c] = Row(r.z, P, r.branch, states[c], adhered, front, gap, int(res.copy_iterations[c]),
+                         float(res.residual[c]), methods[c], r.attraction)
+        elif r.required:
+            out[c] = NotConverged(f"{methods[c]} failed at clamp displacement {r.z:.4f} nm ({r.branch}): "
+                                  f"{res.copy_reason[c]}")
+    return out
+
+
+def _residuals(scene, state, control) -> np.ndarray:
+    """The force measure per copy of ``state`` with the clamps at ``control``'s displacement."""
+    st = state.copy()
+    scene.apply_constraints(st, control)
+    return scene.residual(*scene.evaluate_forces(st, control))
 
 
 #: the phase of the progress bar that a solve on each branch belongs to

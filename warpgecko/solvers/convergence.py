@@ -45,46 +45,54 @@ FLOOR_MARGIN = 8.0
 
 @dataclass(frozen=True)
 class Tolerances:
-    """force: on max r_i (-); displacement: on max e_i (-), both as in the module docstring."""
+    """force: on max r_i (-); displacement: on max e_i (-), both as in the module docstring: one
+    value for every copy, or an array with one per copy (copies whose round-off floors differ)."""
 
-    force: float
-    displacement: float
+    force: float | np.ndarray
+    displacement: float | np.ndarray
 
     def met(self, force: np.ndarray, disp: np.ndarray) -> np.ndarray:
         """Per copy: both measures at or below their tolerances."""
         return (np.asarray(force) <= self.force) & (np.asarray(disp) <= self.displacement)
 
     def __str__(self) -> str:
-        return f"force {self.force:.3g}, displacement {self.displacement:.3g}"
+        def show(v):
+            a = np.atleast_1d(v)
+            return f"{a.min():.3g}" if a.min() == a.max() else f"{a.min():.3g} to {a.max():.3g} (per copy)"
+
+        return f"force {show(self.force)}, displacement {show(self.displacement)}"
 
 
-def tolerances(scene, force: float | None = None, displacement: float | None = None,
-               force_default: float = FORCE_TOL, disp_default: float = DISP_TOL,
+def tolerances(scene, force=None, displacement=None, force_default: float = FORCE_TOL, disp_default: float = DISP_TOL,
                force_margin: float = FLOOR_MARGIN) -> Tolerances:
-    """Tolerances for ``scene``: given values are kept (refused below twice the measure's round-off
-    floor, where they could never be reached); a missing one is the default, raised to a margin
-    (``force_margin`` for the force measure, FLOOR_MARGIN for the displacement measure) times the
-    floor where the scene's round-off does not allow the default."""
+    """Tolerances for ``scene``, per copy from each copy's round-off floors
+    (``Scene.roundoff_floors``, ``displacement_floors``): given values (one, or one per copy) are
+    kept (refused below twice the measure's round-off floor, where they could never be reached); a
+    missing one is the default, raised to a margin (``force_margin`` for the force measure,
+    FLOOR_MARGIN for the displacement measure) times the floor where the copy's round-off does not
+    allow the default. A tolerance equal for every copy is one float."""
     out = []
-    floors = (scene.roundoff_floor(), scene.displacement_floor())
+    B = scene.model.n_copies
+    floors = (scene.roundoff_floors(), scene.displacement_floors())
     for name, value, default, floor, margin in (
             ("tol (relative residual)", force, force_default, floors[0], force_margin),
             ("disp_tol (relative displacement)", displacement, disp_default, floors[1], FLOOR_MARGIN)):
         if value is None:
-            out.append(max(float(default), margin * floor))
-            continue
-        value = float(value)
-        if not (np.isfinite(value) and value > 0):
-            raise ValueError(f"{name} must be > 0; got {value!r}")
-        if value < 2.0 * floor:
-            raise ValueError(f"{name} = {value:g} is below twice the round-off floor of this scene in "
-                             f"{scene.model.dtype.__name__} ({floor:.2e}); it could never be reached")
-        out.append(value)
+            tol = np.maximum(float(default), margin * floor)
+        else:
+            tol = np.asarray(value, dtype=float)
+            if not (np.all(np.isfinite(tol)) and np.all(tol > 0)) or tol.size not in (1, B) or tol.ndim > 1:
+                raise ValueError(f"{name} must be > 0, one value or one per copy ({B},); got {value!r}")
+            tol = np.broadcast_to(tol.reshape(-1), (B,))
+            if np.any(tol < 2.0 * floor):
+                raise ValueError(f"{name} = {tol.min():g} is below twice the round-off floor of this scene in "
+                                 f"{scene.model.dtype.__name__} ({floor.max():.2e}); it could never be reached")
+        out.append(float(tol[0]) if np.all(tol == tol[0]) else np.array(tol))
     return Tolerances(*out)
 
 
 def dofs(scene, node_mass, frame_mass, mass_factor):
-    """The kernels' per-DOF struct for ``scene`` with masses m_i = c k_i (``mass_factor`` = [c])."""
+    """The kernels' per-DOF struct for ``scene`` with masses m_i = c_b k_i (``mass_factor``: c_b per copy)."""
     m = scene.model
     kern = relaxation(m.dtype)
     d = kern.Dofs()
@@ -120,7 +128,7 @@ class Measure:
         self.scene = scene
         self.node_k = wp.ones(m.n_nodes, dtype=m.dtype, device=m.device)
         self.frame_k = wp.ones(m.n_frames, dtype=m.dtype, device=m.device)
-        self.dofs = dofs(scene, self.node_k, self.frame_k, wp.ones(1, dtype=m.dtype, device=m.device))
+        self.dofs = dofs(scene, self.node_k, self.frame_k, wp.ones(m.n_copies, dtype=m.dtype, device=m.device))
 
     def refresh(self, state, control=None) -> None:
         """k_i from the tangent at ``state`` under ``control`` (mass factor 1: safety 4 at dt = 1)."""

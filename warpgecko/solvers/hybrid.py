@@ -22,7 +22,7 @@ import numpy as np
 from ..validation import positive_int
 from .newton import Newton
 from .relaxation import Relaxation
-from .result import SolveResult
+from .result import NOT_ASKED, SolveResult, copy_mask, joined_reasons
 
 
 class RelaxThenNewton:
@@ -40,8 +40,8 @@ class RelaxThenNewton:
         and ``disp_tol`` (left out: the relaxation's defaults for the scene, ``Relaxation``).
         ``newton_first``: Newton iterations tried before all that."""
         strict = Relaxation(scene, method=method, tol=tol, disp_tol=disp_tol)
-        loose = Relaxation(scene, method=method, tol=max(strict.tolerances.force, loose_tol),
-                           disp_tol=max(strict.tolerances.displacement, loose_tol))
+        loose = Relaxation(scene, method=method, tol=np.maximum(strict.tolerances.force, loose_tol),
+                           disp_tol=np.maximum(strict.tolerances.displacement, loose_tol))
         return cls(loose, Newton(scene, max_iter=max_newton_iter, tangent=tangent), strict, newton_first)
 
     @property
@@ -49,22 +49,65 @@ class RelaxThenNewton:
         """The tolerances of the solver that finishes a solve: Newton's, or the strict relaxation's."""
         return {"newton": self.newton.tolerances, "relaxation": self.strict.tolerances if self.strict else None}
 
-    def solve(self, state, control, max_iter: int | None = None) -> SolveResult:
+    def solve(self, state, control, max_iter: int | None = None, copies=None) -> SolveResult:
+        """The route for the copies ``copies`` (a boolean mask; default all), each on its own: a
+        copy that Newton first converges is done; the others relax and go on to Newton, and the
+        strict relaxation takes the copies Newton fails on. ``copy_method`` says per copy which
+        solvers ran."""
         t0 = time.perf_counter()
+        sc, m = self.scene, self.scene.model
+        B = m.n_copies
+        todo = copy_mask(copies, B)
+        out = state.copy()
+        stages = []  # (result, the copies it solved)
+        left = todo.copy()
         if self.newton_first:
-            first = self.newton.solve(state, control, max_iter=self.newton_first)
-            if first.converged:
-                return first
-        pre = self.loose.solve(state, control, max_iter=max_iter)
-        improved = np.all(np.isfinite(pre.residual)) and pre.history and pre.history[-1] < pre.history[0]
-        start = pre.state if pre.converged or improved else state
-        res = self.newton.solve(start, control)
-        if not res.converged and self.strict is not None:
-            res = self.strict.solve(start, control, max_iter=max_iter)
-        if not pre.converged:
-            res.message = f"{pre.method} handed over to {res.method} ({pre.message})" + \
-                (f"; {res.message}" if res.message else "")
-        res.iterations += pre.iterations
-        res.method = f"{pre.method}+{res.method}"
-        res.wall_s = time.perf_counter() - t0
-        return res
+            first = self.newton.solve(state, control, max_iter=self.newton_first, copies=left)
+            stages.append((first, left.copy()))
+            left &= ~first.copy_converged
+        method = ["newton" if todo[c] and not left[c] else "" for c in range(B)]
+        spent = np.zeros(B, dtype=np.int64)  # the loose relaxation's iterations
+        if left.any():
+            st0 = state.copy()
+            sc.apply_constraints(st0, control)
+            res0 = sc.residual(*sc.evaluate_forces(st0, control))
+            pre = self.loose.solve(state, control, max_iter=max_iter, copies=left)
+            improved = np.isfinite(pre.residual) & (pre.residual < res0)
+            start = state.copy()
+            start.assign_copies(pre.state, m, left & (pre.copy_converged | improved))
+            res = self.newton.solve(start, control, copies=left)
+            stages.append((res, left.copy()))
+            fail = left & ~res.copy_converged
+            if fail.any() and self.strict is not None:
+                stages.append((self.strict.solve(start, control, max_iter=max_iter, copies=fail), fail))
+            spent = np.where(left, pre.copy_iterations, 0)
+        # every copy's state, measures, iterations and reason from the last stage that solved it
+        last = np.full(B, -1)
+        for k, (_, ran) in enumerate(stages):
+            last[ran] = k
+        residual, disp = np.full(B, np.nan), np.full(B, np.nan)
+        converged, iterations = np.zeros(B, dtype=bool), spent.copy()
+        reason = ["" if todo[c] else NOT_ASKED for c in range(B)]
+        for k, (r, _) in enumerate(stages):
+            mine = last == k
+            out.assign_copies(r.state, m, mine)
+            residual = np.where(mine, r.residual, residual)
+            if r.displacement_residual is not None:
+                disp = np.where(mine, r.displacement_residual, disp)
+            iterations = np.where(mine, iterations + r.copy_iterations, iterations)
+            converged |= mine & r.copy_converged
+            for c in np.flatnonzero(mine):
+                reason[c] = r.copy_reason[c]
+                if k > 0 or not self.newton_first:
+                    method[c] = f"{pre.method}+{r.method}"
+                    if not pre.copy_converged[c]:
+                        reason[c] = f"{pre.method} handed over to {r.method} ({pre.copy_reason[c]})" + \
+                            (f"; {reason[c]}" if reason[c] else "")
+        final = stages[-1][0]
+        return SolveResult(converged=bool(converged[todo].all()), iterations=int(iterations[todo].max()),
+                           residual=residual, method=method[0] if B == 1 else "route",
+                           message=joined_reasons(reason, todo), history=final.history,
+                           kinetic_energy=final.kinetic_energy, wall_s=time.perf_counter() - t0, state=out,
+                           rates=final.rates, displacement_residual=disp, tolerances=final.tolerances,
+                           error_estimate=final.error_estimate, copy_converged=converged, copy_iterations=iterations,
+                           copy_reason=reason, copy_method=method)

@@ -134,18 +134,26 @@ class TreeSolver:
 
 class LinearSolver:
     """K_ff dq_f = rhs for the tangents of ``scene`` (see the module docstring). ``method``:
-    'tree' or 'sparse LU' (the network has loops)."""
+    'tree' or 'sparse LU' (the network has loops). The tangent of a batch is block-diagonal (one
+    block per copy) and every copy is solved on its own: the tree elimination is local to each
+    copy, and SuperLU (the fallback of a copy whose tree solve is refused, or every copy of a
+    network with loops) factors each copy's block alone, so that one copy's solution does not
+    depend on the other copies; ``solve_copies`` reports which copies were solved."""
 
     def __init__(self, scene):
         self.scene = scene
+        m = scene.model
         self.free = np.flatnonzero(np.concatenate([np.repeat(scene.node_free.astype(bool), 3),
                                                    np.repeat(scene.frame_free.astype(bool), 3)]))
+        copy = np.concatenate([np.repeat(m.host["node_copy"], 3), np.repeat(m.host["frame_copy"], 3)])
+        self.free_copy = copy[self.free]  # the copy of each free DOF
+        self._copy_free = [np.flatnonzero(self.free_copy == c) for c in range(m.n_copies)]
         try:
             self.tree = TreeSolver(scene)
         except NotATree:
             self.tree = None
         self.method = "tree" if self.tree is not None else "sparse LU"
-        self.fallbacks = 0  # tree solves refused (a pivot or the backward error) and done by SuperLU
+        self.fallbacks = 0  # copies' tree solves refused (a pivot or the backward error) and done by SuperLU
 
     def _in_layout(self, K) -> bool:
         pat = self.tree.pattern
@@ -153,34 +161,80 @@ class LinearSolver:
                 and K.indptr.shape == pat.indptr.shape and K.indices.shape == pat.indices.shape
                 and np.array_equal(K.indptr, pat.indptr) and np.array_equal(K.indices, pat.indices))
 
-    def solve(self, K, rhs: np.ndarray) -> np.ndarray | None:
-        """dq_f with K_ff dq_f = rhs (``K``: the full tangent, n_dofs x n_dofs, as
-        ``solvers.tangent.stiffness`` returns it; ``rhs`` on the free DOFs); None if singular."""
-        if self.tree is not None and self._in_layout(K):
-            dq = self._tree_solve(K, rhs)
-            if dq is not None:
-                return dq
-            self.fallbacks += 1
-        try:
-            dq = spla.spsolve(sp.csr_matrix(K)[self.free][:, self.free].tocsc(), rhs)
-        except RuntimeError:
-            return None
-        return dq if np.all(np.isfinite(dq)) else None
+    def _finite(self, dq) -> np.ndarray:
+        """Per copy: every entry of its part of dq is finite."""
+        bad = np.bincount(self.free_copy, weights=~np.isfinite(dq), minlength=len(self._copy_free))
+        return bad == 0
 
-    def factor(self, K):
-        """A solver of K_ff dq_f = rhs for several right-hand sides with one tangent, or None if K_ff
-        is singular: the tree elimination (O(n), repeated per right-hand side) where it applies,
-        else one SuperLU factorization; the solver returns None for a non-finite solution."""
+    def _copy_lu(self, K, copies):
+        """SuperLU factorizations of the blocks of ``copies`` (None where singular)."""
+        Kf = sp.csr_matrix(K)
+        out = {}
+        for c in copies:
+            idx = self.free[self._copy_free[c]]
+            try:
+                out[c] = spla.splu(Kf[idx][:, idx].tocsc())
+            except RuntimeError:
+                out[c] = None
+        return out
+
+    @staticmethod
+    def _lu_solve(lus, idx_of, rhs, dq, ok):
+        for c, lu in lus.items():
+            if lu is None:
+                ok[c] = False
+                continue
+            x = lu.solve(rhs[idx_of[c]])
+            ok[c] = bool(np.all(np.isfinite(x)))
+            dq[idx_of[c]] = x
+
+    def solve_copies(self, K, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(dq_f, ok) with K_ff dq_f = rhs (``K``: the full tangent, n_dofs x n_dofs, as
+        ``solvers.tangent.stiffness`` returns it; ``rhs`` on the free DOFs); ``ok`` per copy:
+        False where its block is singular (its part of dq_f is then not a solution)."""
+        return self.factor_copies(K)(rhs)
+
+    def factor_copies(self, K):
+        """A solver rhs -> (dq_f, ok per copy) of K_ff dq_f = rhs for several right-hand sides with
+        one tangent: the tree elimination (O(n), repeated per right-hand side) where it applies,
+        with SuperLU for the copies whose tree solve is refused; else one SuperLU factorization per
+        copy."""
+        B = len(self._copy_free)
         if self.tree is not None and self._in_layout(K):
-            return lambda rhs: self.solve(K, rhs)
-        try:
-            lu = spla.splu(sp.csr_matrix(K)[self.free][:, self.free].tocsc())
-        except RuntimeError:
-            return None
+            lus = {}
+
+            def tree(rhs):
+                dq, ok = self._tree_solve(K, rhs)
+                redo = [c for c in np.flatnonzero(~ok)]
+                if redo:
+                    self.fallbacks += len(redo)
+                    lus.update(self._copy_lu(K, [c for c in redo if c not in lus]))
+                    self._lu_solve({c: lus[c] for c in redo}, self._copy_free, rhs, dq, ok)
+                return dq, ok
+
+            return tree
+        lus = self._copy_lu(K, range(B))
 
         def solve(rhs):
-            dq = lu.solve(rhs)
-            return dq if np.all(np.isfinite(dq)) else None
+            dq, ok = np.zeros(len(rhs)), np.ones(B, dtype=bool)
+            self._lu_solve(lus, self._copy_free, rhs, dq, ok)
+            return dq, ok
+
+        return solve
+
+    def solve(self, K, rhs: np.ndarray) -> np.ndarray | None:
+        """dq_f with K_ff dq_f = rhs for every copy (``solve_copies``); None if any block is singular."""
+        dq, ok = self.solve_copies(K, rhs)
+        return dq if ok.all() else None
+
+    def factor(self, K):
+        """A solver of K_ff dq = rhs for several right-hand sides with one tangent (``factor_copies``),
+        or None if K_ff is singular; the solver returns None for a non-finite solution."""
+        fac = self.factor_copies(K)
+
+        def solve(rhs):
+            dq, ok = fac(rhs)
+            return dq if ok.all() else None
 
         return solve
 
@@ -192,9 +246,7 @@ class LinearSolver:
         blocks = wp.array(data, dtype=m.types.vec3, device=m.device, copy=not wp.get_device(m.device).is_cpu)
         sol = self.tree.solve(blocks, full)
         x = sol.x[self.free]
-        if not (sol.ok.all() and np.all(sol.backward_error <= BACKWARD_ERROR) and np.all(np.isfinite(x))):
-            return None
-        return x
+        return x, sol.ok & (sol.backward_error <= BACKWARD_ERROR) & self._finite(x)
 
 
 # ---------------------------------------------------------------------- the forest of supernodes

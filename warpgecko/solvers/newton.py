@@ -41,7 +41,8 @@ from .. import so3
 from ..validation import choice, positive_int
 from . import convergence
 from .linear import LinearSolver
-from .result import SolveResult
+from ..state import State
+from .result import NOT_ASKED, SolveResult, copy_mask, joined_reasons
 from .tangent import stiffness
 
 #: Newton's default force tolerance (where the round-off floor allows it; else 30 x the floor)
@@ -67,7 +68,7 @@ class Newton:
         self.exact = choice("tangent", tangent, ("effects", "exact")) == "exact"
         if scene.model.dtype is not wp.float64:
             raise ValueError("the Newton reference solver needs a float64 model")
-        if tol is not None and not tol > 0:
+        if tol is not None and not np.all(np.asarray(tol) > 0):
             raise ValueError(f"tol must be > 0; got {tol!r}")
         self.scene = scene
         self.tolerances = convergence.tolerances(scene, tol, disp_tol, force_default=FORCE_TOL,
@@ -84,19 +85,27 @@ class Newton:
         self._w = w[self.free]
         copy = np.concatenate([np.repeat(m.host["node_copy"], 3), np.repeat(m.host["frame_copy"], 3)])
         self._copy = copy[self.free]
+        self._dof_copy = copy  # every DOF's copy
+        self._count = np.bincount(self._copy, minlength=m.n_copies)
         self._measure = convergence.Measure(scene)
         self._levels = _tree_levels(scene)
         self._linear = LinearSolver(scene)
 
-    # ------------------------------------------------------------------ pieces
+    # ------------------------------------------------------------------ pieces (per copy)
     def _forces(self, state, control):
         f, tau = self.scene.evaluate_forces(state, control)
         g = np.concatenate([f.numpy().astype(np.float64).ravel(), tau.numpy().astype(np.float64).ravel()])
         return g, self.scene.residual(f, tau)
 
-    def _norm(self, dq) -> float:
-        """Root-mean-square of the scaled correction (positions / L_s, rotations x l / L_s)."""
-        return float(np.sqrt(np.mean((self._w * dq) ** 2))) if dq.size else 0.0
+    def _finite(self, g) -> np.ndarray:
+        """Per copy: every entry of its part of the full DOF vector g is finite."""
+        return np.bincount(self._dof_copy, weights=~np.isfinite(g), minlength=self.scene.model.n_copies) == 0
+
+    def _norm(self, dq) -> np.ndarray:
+        """Per copy the root-mean-square of its scaled correction (positions / L_s, rotations x l / L_s)."""
+        B = self.scene.model.n_copies
+        sq = np.bincount(self._copy, weights=(self._w * dq) ** 2, minlength=B)
+        return np.sqrt(sq / np.maximum(self._count, 1))
 
     def _error(self, dq) -> np.ndarray:
         """Per copy the largest scaled |dq_i| (the correction's error estimate, relative to L_s)."""
@@ -104,188 +113,240 @@ class Newton:
         np.maximum.at(out, self._copy, np.abs(self._w * dq))
         return out
 
-    def _step_cap(self, dq) -> float:
-        """The largest a with |a dtheta| <= MAX_ROTATION (rad) and |a dx| <= L_s at every DOF: a
-        trust region that keeps trial states sane where the tangent is nearly singular."""
-        full = np.zeros(self.scene.model.n_dofs)
+    def _step_cap(self, dq) -> np.ndarray:
+        """Per copy the largest a with |a dtheta| <= MAX_ROTATION (rad) and |a dx| <= L_s at every
+        DOF: a trust region that keeps trial states sane where the tangent is nearly singular."""
+        m = self.scene.model
+        full = np.zeros(m.n_dofs)
         full[self.free] = dq
         dx, dth = self._split(full)
-        big = max(float(np.linalg.norm(dth, axis=1).max(initial=0.0)) / MAX_ROTATION,
-                  float(np.linalg.norm(dx, axis=1).max(initial=0.0)) / self.scene.length_scale)
-        return min(1.0, 1.0 / big) if big > 0 else 1.0
+        big = np.zeros(m.n_copies)
+        np.maximum.at(big, m.host["frame_copy"], np.linalg.norm(dth, axis=1) / MAX_ROTATION)
+        np.maximum.at(big, m.host["node_copy"], np.linalg.norm(dx, axis=1) / self.scene.length_scale)
+        return np.where(big > 0, np.minimum(1.0, 1.0 / np.where(big > 0, big, 1.0)), 1.0)
 
-    def _place(self, st, x0, q0, dx, dth, a):
-        """st <- (x0, q0) moved by a (dx, dtheta): q <- exp(a dtheta) q0; positions x0 + a dx, or,
-        on a tree held at one clamped node per component (``_tree_levels``), rebuilt edge by edge from the
-        root with d' = exp(a dtheta_f)(d + a (dd - dtheta_f x d)), which equals d + a dd to first
-        order and keeps each edge's strain on its linear prediction for any a: a large rotation
-        does not stretch a stiff edge."""
-        q = so3.quat_mul(so3.quat_from_rotvec(a * dth), q0)
-        st.q.assign(q)
-        if self._levels is None:
-            st.x.assign(x0 + a * dx)
-            return
+    def _place(self, st, x0, q0, dx, dth, a, moving):
+        """st <- (x0, q0) moved by a (dx, dtheta), a per copy, for the copies ``moving`` (the others
+        keep (x0, q0) exactly): q <- exp(a dtheta) q0; positions x0 + a dx, or, on a tree held at
+        one clamped node per component (``_tree_levels``), rebuilt edge by edge from the root with
+        d' = exp(a dtheta_f)(d + a (dd - dtheta_f x d)), which equals d + a dd to first order and
+        keeps each edge's strain on its linear prediction for any a: a large rotation does not
+        stretch a stiff edge."""
         h = self.scene.model.host
+        a_frame, a_node = a[h["frame_copy"]][:, None], a[h["node_copy"]][:, None]
+        on_frame, on_node = moving[h["frame_copy"]][:, None], moving[h["node_copy"]][:, None]
+        q = so3.quat_mul(so3.quat_from_rotvec(a_frame * dth), q0)
+        st.q.assign(np.where(on_frame, q, q0))
+        if self._levels is None:
+            st.x.assign(np.where(on_node, x0 + a_node * dx, x0))
+            return
         i, j, f = h["edge_i"], h["edge_j"], h["edge_frame"]
+        a_edge = a[h["edge_copy"]][:, None]
         d = x0[j] - x0[i]
         th = dth[f]
-        d_new = so3.rotate(so3.quat_from_rotvec(a * th), d + a * (dx[j] - dx[i] - np.cross(th, d)))
-        x = x0 + a * dx  # the roots (clamped nodes) as prescribed
+        d_new = so3.rotate(so3.quat_from_rotvec(a_edge * th), d + a_edge * (dx[j] - dx[i] - np.cross(th, d)))
+        x = x0 + a_node * dx  # the roots (clamped nodes) as prescribed
         for edges, known, new, sign in self._levels:
             x[new] = x[known] + sign[:, None] * d_new[edges]
-        st.x.assign(x)
+        st.x.assign(np.where(on_node, x, x0))
 
-    @staticmethod
-    def _reset(st, x0, q0):
-        st.x.assign(x0)
-        st.q.assign(q0)
-
-    def _move(self, st, x0, q0, dq_free, a):
-        """st <- (x0, q0) moved by a x the free-DOF correction dq_free."""
+    def _move(self, st, x0, q0, dq_free, a, moving):
+        """st <- (x0, q0) moved by a (per copy) x the free-DOF correction dq_free, for ``moving``."""
         full = np.zeros(self.scene.model.n_dofs)
         full[self.free] = dq_free
         dx, dth = self._split(full)
-        self._place(st, x0, q0, dx, dth, a)
+        self._place(st, x0, q0, dx, dth, a, moving)
 
     def _factor(self, K):
-        """A solver of K_ff dq = rhs on the free DOFs (one tangent, many right-hand sides;
-        ``solvers.linear``), or None if the tangent is singular; the solver returns None for a
-        non-finite solution."""
-        return self._linear.factor(K)
-
-    def _step(self, K, rhs):
-        """Solve K dq = rhs on the free DOFs (``solvers.linear``: O(n) tree elimination, or SuperLU);
-        None if the tangent is singular."""
-        return self._linear.solve(K, rhs)
+        """A solver rhs -> (dq_f, ok per copy) of K_ff dq_f = rhs on the free DOFs (one tangent,
+        many right-hand sides; ``solvers.linear``, each copy's block on its own); ok is False for
+        a copy whose block is singular or whose solution is not finite."""
+        return self._linear.factor_copies(K)
 
     def _split(self, full):
         m = self.scene.model
         return full[: 3 * m.n_nodes].reshape(-1, 3), full[3 * m.n_nodes:].reshape(-1, 3)
 
     def _check(self, st, control):
-        """Both residual measures at ``st``, with the Gershgorin stiffness of ``st``: (met by every
-        copy, g, force measure, displacement measure)."""
+        """Both residual measures at ``st``, with the Gershgorin stiffness of ``st``: (met per copy,
+        g, force measure, displacement measure)."""
         self._measure.refresh(st, control)
         f, tau = self.scene.evaluate_forces(st, control)
         g = np.concatenate([f.numpy().astype(np.float64).ravel(), tau.numpy().astype(np.float64).ravel()])
         res, disp = self._measure(f, tau)
-        return bool(np.all(np.isfinite(g)) and np.all(self.tolerances.met(res, disp))), g, res, disp
+        return self._finite(g) & self.tolerances.met(res, disp), g, res, disp
 
-    def _damped_step(self, st, control, x0, q0, dq, solve, lam):
-        """Deuflhard's damping (module docstring) from (x0, q0) along dq, starting at ``lam``.
-        Returns (lam, g, res, dq_bar) of the accepted step with st moved there, or a message."""
+    def _damped_step(self, st, control, x0, q0, dq, solve, lam, moving):
+        """Deuflhard's damping (module docstring) from (x0, q0) along dq, starting at ``lam``, for
+        each copy of ``moving`` on its own. Returns (lam, dq_bar, message) per copy with st moved
+        to every accepted step; a copy with a message failed and is left at (x0, q0)."""
+        B = self.scene.model.n_copies
         n_dq = self._norm(dq)
-        grown = False
-        for _ in range(self.max_halvings + 1):
-            self._move(st, x0, q0, dq, lam)
+        lam = np.where(moving, lam, 0.0)
+        pending, grown = moving.copy(), np.zeros(B, dtype=bool)
+        tries = np.zeros(B, dtype=np.int64)
+        message = [""] * B
+        dq_bar = np.zeros_like(dq)
+        failed = np.zeros(B, dtype=bool)
+
+        def fail(mask, text):
+            for c in np.flatnonzero(mask):
+                message[c] = text
+            failed[mask] = True
+            pending[mask] = False
+
+        damping = f"damping failed: no acceptable step down to a = {LAMBDA_MIN:g} (a singular or folding path?)"
+        while pending.any():
+            fail(pending & (tries > self.max_halvings), damping)
+            if not pending.any():
+                break
+            tries[pending] += 1
+            self._move(st, x0, q0, dq, lam, moving & ~failed)
             g, res = self._forces(st, control)
-            if not np.all(np.isfinite(g)):
-                lam *= 0.5
-                if lam < LAMBDA_MIN:
-                    break
+            finite = self._finite(g)
+            nf = pending & ~finite
+            lam[nf] *= 0.5
+            fail(nf & (lam < LAMBDA_MIN), damping)
+            ev = pending & finite
+            if not ev.any():
                 continue
-            dq_bar = solve(g[self.free])
-            if dq_bar is None:
-                return "non-finite simplified correction"
-            n_bar = self._norm(dq_bar)
-            denom = self._norm(dq_bar - (1.0 - lam) * dq)
-            mu = 0.5 * n_dq * lam * lam / denom if denom > 0 else np.inf
-            if n_bar >= (1.0 - 0.25 * lam) * n_dq:  # restricted monotonicity test failed
-                lam = max(min(mu, 0.5 * lam), 0.1 * lam)  # the estimate, but at most a tenth at a time
-                if lam < LAMBDA_MIN:
-                    break
-                continue
-            if not grown and lam < 1.0 and min(1.0, mu) >= 4.0 * lam:  # the estimate allows a longer step
-                lam, grown = min(1.0, mu), True
-                continue
-            return lam, g, res, dq_bar
-        self._reset(st, x0, q0)
-        return f"damping failed: no acceptable step down to a = {LAMBDA_MIN:g} (a singular or folding path?)"
+            bar, ok = solve(g[self.free])
+            fail(ev & ~ok, "non-finite simplified correction")
+            ev &= ok
+            on = ev[self._copy]
+            dq_bar[on] = bar[on]
+            n_bar = self._norm(bar)
+            denom = self._norm(bar - (1.0 - lam)[self._copy] * dq)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                mu = np.where(denom > 0, 0.5 * n_dq * lam * lam / np.where(denom > 0, denom, 1.0), np.inf)
+            reject = ev & (n_bar >= (1.0 - 0.25 * lam) * n_dq)  # restricted monotonicity test failed
+            lam[reject] = np.maximum(np.minimum(mu, 0.5 * lam), 0.1 * lam)[reject]  # at most a tenth at a time
+            fail(reject & (lam < LAMBDA_MIN), damping)
+            grow = ev & ~reject & ~grown & (lam < 1.0) & (np.minimum(1.0, mu) >= 4.0 * lam)
+            lam[grow] = np.minimum(1.0, mu)[grow]  # the estimate allows a longer step
+            grown |= grow
+            pending &= ~(ev & ~reject & ~grow)  # accepted
+        self._move(st, x0, q0, dq, lam, moving & ~failed)
+        return lam, dq_bar, message
 
     # ------------------------------------------------------------------ solve
-    def solve(self, state, control, max_iter: int | None = None) -> SolveResult:
+    def solve(self, state, control, max_iter: int | None = None, copies=None) -> SolveResult:
         """Newton iterations from ``state`` (not modified) to equilibrium under ``control``
-        (at most ``max_iter``, default the solver's). A change of the prescribed (clamped) DOFs is
-        also tried as a linear predictor, K_ff dq_f = g_f - K_fc dq_c, from ``state`` itself; the
-        start with the smaller residual (predictor, or the clamped DOFs moved alone) is taken."""
+        (at most ``max_iter``, default the solver's), for the copies ``copies`` (a boolean mask;
+        default all), each on its own: its own damping, convergence and failure (the tangent is
+        block-diagonal; ``SolveResult.copy_*``); a copy that converged or failed stops moving, and
+        one copy's iterates do not depend on the others. A change of the prescribed (clamped) DOFs
+        is also tried as a linear predictor, K_ff dq_f = g_f - K_fc dq_c, from ``state`` itself;
+        per copy, the start with the smaller residual (predictor, or the clamped DOFs moved alone)
+        is taken."""
         max_iter = self.max_iter if max_iter is None else positive_int("max_iter", max_iter, 0)
         t0 = time.perf_counter()
         sc, m = self.scene, self.scene.model
+        B = m.n_copies
+        todo = copy_mask(copies, B)
         st = state.copy()
         x_old, q_old = st.positions(), st.rotations()
         sc.apply_constraints(st, control)
         x_new, q_new = st.positions(), st.rotations()
         dc = np.concatenate([(x_new - x_old).ravel(),
                              so3.rotvec_from_quat(so3.quat_mul(q_new, so3.quat_conj(q_old))).ravel()])
-        if np.abs(dc).max() > 0.0:
+        moved = np.zeros(B, dtype=bool)
+        np.logical_or.at(moved, self._dof_copy, np.abs(dc) > 0.0)
+        pred = todo & moved
+        if pred.any():
             _, res_plain = self._forces(st, control)  # the clamped DOFs moved alone
             st.x.assign(x_old)
             st.q.assign(q_old)
             g, _ = self._forces(st, control)
             K = stiffness(sc, st, self.exact, control)
             fixed = np.setdiff1d(np.arange(m.n_dofs), self.free)
-            dq = self._step(K, g[self.free] - K.tocsr()[self.free][:, fixed] @ dc[fixed])
+            dq, ok = self._linear.solve_copies(K, g[self.free] - K.tocsr()[self.free][:, fixed] @ dc[fixed])
             full = dc.copy()
-            if dq is not None:
-                full[self.free] = dq
+            use = ok[self._copy]
+            full[self.free[use]] = dq[use]
             dx, dth = self._split(full)
-            self._place(st, x_old, q_old, dx, dth, 1.0)
+            self._place(st, x_old, q_old, dx, dth, np.ones(B), pred)
             g, res = self._forces(st, control)
-            if not (np.all(np.isfinite(g)) and res.max() < res_plain.max()):  # keep the better start
-                st.x.assign(x_new)
-                st.q.assign(q_new)
+            plain = ~pred | ~(self._finite(g) & (res < res_plain))  # keep the better start
+            st.assign_copies(State(wp.array(x_new, dtype=m.types.vec3, device=m.device),
+                                   wp.array(q_new, dtype=m.types.quat, device=m.device), st.v, st.w), m, plain)
         g, res = self._forces(st, control)
-        history = [float(res.max())]
-        message, converged, it, lam, prev, checked = "", False, 0, 1.0, None, False
-        disp = err = np.full(m.n_copies, np.nan)
-        while True:
-            if not np.all(np.isfinite(g)):
-                message = "non-finite residual"
+        history = [float(res[todo].max())]
+        active, converged = todo.copy(), np.zeros(B, dtype=bool)
+        reason = ["" if todo[c] else NOT_ASKED for c in range(B)]
+        it, lam, checked = np.zeros(B, dtype=np.int64), np.ones(B), np.zeros(B, dtype=bool)
+        prev_n, prev_bar, prev_lam, has_prev = np.zeros(B), np.zeros(len(self.free)), np.ones(B), np.zeros(B, bool)
+        disp, err = np.full(B, np.nan), np.full(B, np.nan)
+
+        def stop(mask, text):
+            for c in np.flatnonzero(mask):
+                reason[c] = text
+            active[mask] = False
+
+        while active.any():
+            stop(active & ~self._finite(g), "non-finite residual")
+            if not active.any():
                 break
             K = stiffness(sc, st, self.exact, control)
             solve = self._factor(K)
-            dq = solve(g[self.free]) if solve is not None else None
-            if dq is None:
-                message = "singular tangent"
+            dq, ok = solve(g[self.free])
+            stop(active & ~ok, "singular tangent")
+            if not active.any():
                 break
+            dq[~active[self._copy]] = 0.0
             x0, q0 = st.positions(), st.rotations()
-            err = self._error(dq)
-            if not checked and np.all(err <= self.tolerances.displacement):
-                converged, g, res, disp = self._finish(st, control, x0, q0, dq)
-                if converged:
-                    break
-            if it >= max_iter:
+            err = np.where(active, self._error(dq), err)
+            cand = active & ~checked & (err <= self.tolerances.displacement)
+            if cand.any():
+                met, g, res, disp = self._finish(st, control, x0, q0, dq, cand, disp)
+                converged |= met
+                active &= ~met
+                x0, q0 = st.positions(), st.rotations()
+            for c in np.flatnonzero(active & (it >= max_iter)):
+                active[c] = False
+            if not active.any():
                 break
-            if prev is not None:  # Deuflhard's prediction from the last step
-                n_prev, bar_prev, lam_prev = prev
-                denom = self._norm(bar_prev - dq) * self._norm(dq)
-                lam = min(1.0, n_prev * self._norm(bar_prev) / denom * lam_prev) if denom > 0 else 1.0
-                lam = max(lam, LAMBDA_MIN)
-            lam = min(lam, self._step_cap(dq))
-            found = self._damped_step(st, control, x0, q0, dq, solve, lam)
-            it += 1
-            if isinstance(found, str):
-                message = found
-                g, res = self._forces(st, control)
-                break
-            lam, g, res, dq_bar = found
-            history.append(float(res.max()))
-            prev = (self._norm(dq), dq_bar, lam)
-            checked = lam == 1.0 and np.all(self._error(dq_bar) <= self.tolerances.displacement)
-            if checked:  # the simplified correction certifies the new iterate (NLEQ-ERR's test)
-                err = self._error(dq_bar)
-                converged, g, res, disp = self._finish(st, control, st.positions(), st.rotations(), dq_bar)
-                if converged:
-                    break
-        if not converged and not message:
-            message = (f"no convergence in {max_iter} iterations" if it >= max_iter else message)
-            if np.all(err <= self.tolerances.displacement):
-                message += (f"; the correction is below disp_tol but the residual measures are not below "
-                            f"{self.tolerances} (round-off?)")
-        return SolveResult(converged=converged, iterations=it, residual=res, method="newton", message=message,
-                           history=history, wall_s=time.perf_counter() - t0, state=st,
-                           rates=convergence_orders(history), displacement_residual=disp,
-                           tolerances=self.tolerances, error_estimate=err)
+            # Deuflhard's prediction from the last step
+            a = active & has_prev
+            if a.any():
+                denom = self._norm(prev_bar - dq) * self._norm(dq)
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    guess = np.minimum(1.0, prev_n * self._norm(prev_bar) / np.where(denom > 0, denom, 1.0) * prev_lam)
+                lam = np.where(a, np.where(denom > 0, np.maximum(guess, LAMBDA_MIN), 1.0), lam)
+            lam = np.where(active, np.minimum(lam, self._step_cap(dq)), lam)
+            lam, dq_bar, msg = self._damped_step(st, control, x0, q0, dq, solve, lam, active)
+            it[active] += 1
+            failed = active & np.array([bool(t) for t in msg])
+            for c in np.flatnonzero(failed):
+                reason[c] = msg[c]
+            stepped = active & ~failed
+            active &= ~failed
+            g, res = self._forces(st, control)
+            if stepped.any():
+                history.append(float(res[stepped].max()))
+            on = stepped[self._copy]
+            prev_bar = np.where(on, dq_bar, prev_bar)
+            prev_n = np.where(stepped, self._norm(dq), prev_n)
+            prev_lam = np.where(stepped, lam, prev_lam)
+            has_prev |= stepped
+            err_bar = self._error(dq_bar)
+            checked = stepped & (lam == 1.0) & (err_bar <= self.tolerances.displacement)
+            if checked.any():  # the simplified correction certifies the new iterate (NLEQ-ERR's test)
+                err = np.where(checked, err_bar, err)
+                met, g, res, disp = self._finish(st, control, st.positions(), st.rotations(), dq_bar, checked, disp)
+                converged |= met
+                active &= ~met
+        for c in np.flatnonzero(todo & ~converged & ~np.array([bool(t) for t in reason])):
+            reason[c] = f"no convergence in {max_iter} iterations" if it[c] >= max_iter else reason[c]
+            if err[c] <= self.tolerances.displacement:
+                reason[c] += (f"; the correction is below disp_tol but the residual measures are not below "
+                              f"{self.tolerances} (round-off?)")
+        st.assign_copies(state, m, ~todo)
+        return SolveResult(converged=bool(converged[todo].all()), iterations=int(it[todo].max()), residual=res,
+                           method="newton", message=joined_reasons(reason, todo), history=history,
+                           wall_s=time.perf_counter() - t0, state=st, rates=convergence_orders(history),
+                           displacement_residual=disp, tolerances=self.tolerances, error_estimate=err,
+                           copy_converged=converged, copy_iterations=it, copy_reason=reason)
 
     def error_estimate(self, state, control) -> np.ndarray:
         """Per copy the largest |K^-1 g| over the free DOFs at ``state`` under ``control`` (positions,
@@ -294,20 +355,23 @@ class Newton:
         st = state.copy()
         self.scene.apply_constraints(st, control)
         g, _ = self._forces(st, control)
-        solve = self._factor(stiffness(self.scene, st, True, control)) if np.all(np.isfinite(g)) else None
-        dq = solve(g[self.free]) if solve is not None else None
-        return self._error(dq) if dq is not None else np.full(self.scene.model.n_copies, np.inf)
+        dq, ok = self._factor(stiffness(self.scene, st, True, control))(g[self.free])
+        ok &= self._finite(g)
+        return np.where(ok, self._error(np.where(np.isfinite(dq), dq, 0.0)), np.inf)
 
-    def _finish(self, st, control, x0, q0, dq):
-        """A correction dq below disp_tol from (x0, q0) = st: the corrected state if it meets the
-        residual measures, else st itself if that does. Returns (converged, g, res, disp) with st
-        left at the state they belong to."""
-        self._move(st, x0, q0, dq, 1.0)
-        found = self._check(st, control)
-        if not found[0]:
-            self._reset(st, x0, q0)
-            found = self._check(st, control)
-        return found
+    def _finish(self, st, control, x0, q0, dq, copies, disp):
+        """For ``copies``, whose correction dq from (x0, q0) = st is below disp_tol: the corrected
+        state if it meets the residual measures, else st itself if that does. Returns (met per copy
+        of ``copies``, g, res, disp) at st as left (``disp`` updated for ``copies``)."""
+        ones = np.ones(self.scene.model.n_copies)
+        self._move(st, x0, q0, dq, ones, copies)
+        met, g, res, d = self._check(st, control)
+        back = copies & ~met
+        if back.any():
+            self._move(st, x0, q0, dq, ones, copies & met)  # the others back at (x0, q0)
+            met2, g, res, d = self._check(st, control)
+            met = np.where(back, met2, met)
+        return copies & met, g, res, np.where(copies, d, disp)
 
 
 def _tree_levels(scene):

@@ -48,7 +48,7 @@ import warp as wp
 from ..kernels.relaxation import relaxation
 from ..validation import choice, positive, positive_int
 from . import convergence
-from .result import SolveResult
+from .result import NOT_ASKED, SolveResult, copy_mask, joined_reasons
 from .tangent import gershgorin_masses
 
 METHODS = ("kinetic", "viscous", "fire")
@@ -103,7 +103,8 @@ class Relaxation:
         z3 = lambda n: wp.zeros(n, dtype=t.vec3, device=dev)  # noqa: E731
         self.f, self.tau, self.f_const, self.tau_const = z3(m.n_nodes), z3(m.n_frames), z3(m.n_nodes), z3(m.n_frames)
         self.f_prev, self.tau_prev = z3(m.n_nodes), z3(m.n_frames)
-        self.mass_factor = wp.ones(1, dtype=dtype, device=dev)
+        self.mass_factor = wp.ones(m.n_copies, dtype=dtype, device=dev)
+        self._node_k, self._frame_k = (wp.zeros(n, dtype=dtype, device=dev) for n in (m.n_nodes, m.n_frames))
         self.dofs = convergence.dofs(sc, wp.ones(m.n_nodes, dtype=dtype, device=dev),
                                      wp.ones(m.n_frames, dtype=dtype, device=dev), self.mass_factor)
         s = K.Slots()
@@ -113,10 +114,12 @@ class Relaxation:
         s.flag = wp.zeros((4, B), dtype=wp.int32, device=dev)
         s.valid = wp.zeros((4, B), dtype=wp.int32, device=dev)
         s.frozen = wp.zeros((2, B), dtype=wp.int32, device=dev)
-        s.tol = wp.zeros(1, dtype=K.vec2, device=dev)
+        s.tol = wp.zeros(B, dtype=K.vec2, device=dev)
         s.unconverged = wp.zeros(4, dtype=wp.int32, device=dev)
         s.bad = wp.zeros(B, dtype=wp.int32, device=dev)
         s.bad_any = wp.zeros(1, dtype=wp.int32, device=dev)
+        s.hold = wp.zeros(B, dtype=wp.int32, device=dev)
+        s.iters = wp.zeros(B, dtype=wp.int32, device=dev)
         self.slots = s
         fs = K.Fire()
         for name in ("dt", "alpha", "dt_old", "mix"):
@@ -173,14 +176,27 @@ class Relaxation:
         return int(self.it.numpy()[0])
 
     # ------------------------------------------------------------------ solve
-    def _reset_dynamics(self):
+    def _columns(self, arrays, mask, value=0) -> None:
+        """Set the per-copy columns ``mask`` of (slot, copy) or (copy,) arrays to ``value``."""
+        for a in arrays:
+            h = a.numpy()
+            h[..., mask] = value
+            a.assign(h)
+
+    def _reset_dynamics(self, mask):
+        """Copies ``mask`` restart from rest: their slots, velocities and FIRE controls cleared."""
         s, fs, m = self.slots, self.fire, self.scene.model
-        for a in (s.ke, s.res, s.disp, s.aux0, s.aux1, s.aux2, s.flag, s.valid, s.frozen, s.unconverged, s.bad,
-                  s.bad_any, self.st.v, self.st.w, self.f_prev, self.tau_prev, fs.n_pos, fs.uphill, fs.it, fs.mix):
-            a.zero_()
-        fs.dt.fill_(m.dtype(self.fire_dt_start))
-        fs.dt_old.fill_(m.dtype(self.fire_dt_start))
-        fs.alpha.fill_(m.dtype(0.25))
+        self._columns([s.ke, s.res, s.disp, s.aux0, s.aux1, s.aux2, s.flag, s.valid, s.frozen, s.bad, fs.n_pos,
+                       fs.uphill, fs.it, fs.mix], mask)
+        self._columns([fs.dt, fs.dt_old], mask, self.fire_dt_start)
+        self._columns([fs.alpha], mask, 0.25)
+        nodes, frames = mask[m.host["node_copy"]], mask[m.host["frame_copy"]]
+        for a, on in ((self.st.v, nodes), (self.f_prev, nodes), (self.st.w, frames), (self.tau_prev, frames)):
+            h = a.numpy()
+            h[on] = 0.0
+            a.assign(h)
+        s.unconverged.zero_()
+        s.bad_any.zero_()
         wp.copy(self.f, self.f_const)
         wp.copy(self.tau, self.tau_const)
 
@@ -191,20 +207,31 @@ class Relaxation:
         w2 = np.sum(self.st.w.numpy().reshape(-1, 3) ** 2, axis=1)
         return 0.5 * float(d.node_mass.numpy() @ v2 + d.frame_mass.numpy() @ w2)
 
-    def _masses(self, safety: float) -> None:
-        """Fictitious masses from the tangent at the current state; the mass factor with them."""
-        gershgorin_masses(self.scene, self.st, self.dofs.node_mass, self.dofs.frame_mass, safety, control=self.ctl)
-        self.mass_factor.fill_(self.scene.model.dtype(safety / 4.0))
+    def _masses(self, safety: np.ndarray, mask: np.ndarray) -> None:
+        """Fictitious masses m_i = safety_b/4 k_i of the copies ``mask`` from the tangent at the
+        current state (k_i its Gershgorin stiffness; ``safety``: per copy); their mass factors."""
+        m = self.scene.model
+        gershgorin_masses(self.scene, self.st, self._node_k, self._frame_k, 4.0, control=self.ctl)
+        factor = np.asarray(safety, dtype=float) / 4.0
+        for k, mass, copy in ((self._node_k, self.dofs.node_mass, m.host["node_copy"]),
+                              (self._frame_k, self.dofs.frame_mass, m.host["frame_copy"])):
+            h = mass.numpy()
+            on = mask[copy]
+            h[on] = (k.numpy() * factor[copy].astype(m.types.np))[on]
+            mass.assign(h)
+        mf = self.mass_factor.numpy()
+        mf[mask] = factor[mask]
+        self.mass_factor.assign(mf)
 
     def _measures(self):
         """(force, displacement) measures per copy at the current state, with the current masses."""
         f, tau = self.scene.evaluate_forces(self.st, self.ctl)
         return convergence.evaluate(self.scene, self.dofs, f, tau)
 
-    def _progress(self, force, disp) -> float:
-        """The stopping rule's worst ratio over copies: <= 1 when converged."""
+    def _progress(self, force, disp) -> np.ndarray:
+        """The stopping rule's worst ratio per copy: <= 1 when converged."""
         t = self.tolerances
-        return float(max(np.max(force) / t.force, np.max(disp) / t.displacement))
+        return np.maximum(np.asarray(force) / t.force, np.asarray(disp) / t.displacement)
 
     def _gives_up(self, marks, max_iter: int) -> str:
         """Reason to stop early, or '': ``marks`` holds (iterations, progress ratio p) after each
@@ -238,13 +265,35 @@ class Relaxation:
         return (f"too slow: {head}; explicit relaxation needs ~sqrt(cond(M^-1 K)) iterations per e-fold, large "
                 "for slender, nearly inextensible or mixed-stiffness rods: use Newton")
 
-    def solve(self, state, control, progress=None, max_iter: int | None = None) -> SolveResult:
+    def _limits(self, max_iter, B: int) -> np.ndarray:
+        """Per copy iteration limits from None (the solver's), one limit, or one per copy (0: the
+        solver's)."""
+        if max_iter is None:
+            return np.full(B, self.max_iter, dtype=np.int64)
+        if np.ndim(max_iter) == 0:
+            return np.full(B, positive_int("max_iter", max_iter, _BODY), dtype=np.int64)
+        a = np.asarray(max_iter)
+        if a.shape != (B,) or a.dtype.kind not in "iu" or np.any((a != 0) & (a < _BODY)):
+            raise ValueError(f"max_iter must be None, an integer >= {_BODY} or one per copy, shape ({B},), each "
+                             f">= {_BODY} or 0 (the solver's limit); got {max_iter!r}")
+        return np.where(a == 0, self.max_iter, a).astype(np.int64)
+
+    def solve(self, state, control, progress=None, max_iter=None, copies=None) -> SolveResult:
         """Relax ``state`` (not modified) under ``control``; returns a result with a new state.
         ``progress``: optional callable(iterations, residual) called after each chunk;
-        ``max_iter``: this solve's iteration limit (default: the solver's)."""
-        max_iter = self.max_iter if max_iter is None else positive_int("max_iter", max_iter, _BODY)
+        ``max_iter``: this solve's iteration limit, one for all copies or one per copy (0: the
+        solver's own; default: the solver's for all); ``copies``: a
+        boolean mask of the copies to solve (default all; the others are held where they are).
+
+        Every copy is solved on its own: a converged copy stops moving, and one that fails (the
+        iteration limit, no progress, non-finite forces after ``max_recoveries`` restarts with
+        heavier masses) stops with its reason, while the others go on; each copy's iterates do not
+        depend on the other copies of the batch (``SolveResult.copy_*``)."""
         t0 = time.perf_counter()
-        sc = self.scene
+        sc, m = self.scene, self.scene.model
+        B = m.n_copies
+        max_iter = self._limits(max_iter, B)
+        todo = copy_mask(copies, B)
         self.st.assign(state)
         self.ctl.assign(self._default_ctl)
         self.ctl.assign(control)
@@ -253,62 +302,83 @@ class Relaxation:
         self.tau_const.zero_()
         for e in self._constant:
             e.apply(self.st, self.ctl, self.f_const, self.tau_const)
-        safety = self.mass_safety
-        self._masses(safety)
-        self._reset_dynamics()
-        in_loop = [self.tolerances.force, self.tolerances.displacement]
-        self.slots.tol.fill_(self._k.vec2(*in_loop))
+        safety = np.full(B, self.mass_safety)
+        self._masses(safety, np.ones(B, dtype=bool))
+        self._reset_dynamics(np.ones(B, dtype=bool))
+        in_loop = np.column_stack(np.broadcast_arrays(self.tolerances.force, self.tolerances.displacement,
+                                                      np.zeros(B))[:2]).astype(float)
+        self.slots.tol.assign(in_loop.astype(m.types.np))
+        self.slots.iters.zero_()
         res, disp = self._measures()
-        history, total, recoveries, message = [float(res.max())], 0, 0, ""
-        kinetic = [0.0]
-        marks = [(0, self._progress(res, disp))]
-        converged = bool(np.all(self.tolerances.met(res, disp)))
+        converged = todo & self.tolerances.met(res, disp)
+        active = todo & ~converged
+        reason = ["" if todo[c] else NOT_ASKED for c in range(B)]
+        total, recoveries = np.zeros(B, dtype=np.int64), np.zeros(B, dtype=np.int64)
+        last = res.copy()
+        history, kinetic = [float(res[todo].max())], [0.0]
+        marks = [[(0, p)] for p in self._progress(res, disp)]
         backup = self.st.copy()
-        while not converged:
-            if total >= max_iter:
-                message = f"iteration limit {max_iter} reached"
+        while active.any():
+            over = active & (total >= max_iter)
+            for c in np.flatnonzero(over):
+                reason[c] = f"iteration limit {max_iter[c]} reached"
+            active &= ~over
+            if not active.any():
                 break
-            start_res = max(history[-1], self.tol)
-            done = self._run_chunk()
-            total += done
-            bad = bool(self.slots.bad_any.numpy()[0])
+            self.slots.hold.assign((~active).astype(np.int32))
+            start_res = np.maximum(last, self.tol)
+            before = self.slots.iters.numpy().astype(np.int64)
+            self._run_chunk()
+            total += np.where(active, self.slots.iters.numpy() - before, 0)
             res, disp = self._measures()
-            if bad or not np.all(np.isfinite(res)) or res.max() > 1e6 * start_res:
-                if recoveries >= self.max_recoveries:
-                    message = "non-finite or diverging forces; masses raised %d times without recovery" % recoveries
-                    break
-                recoveries += 1
-                safety *= 4.0
-                self.st.assign(backup)
+            bad = active & ((self.slots.bad.numpy() != 0) | ~np.isfinite(res) | (res > 1e6 * start_res))
+            stopped = self.slots.frozen.numpy()[(_BODY - 1) % 2] != 0  # stopped in the loop at a met iterate
+            good = active & ~bad
+            for c in np.flatnonzero(bad & (recoveries >= self.max_recoveries)):
+                reason[c] = ("non-finite or diverging forces; masses raised %d times without recovery"
+                             % recoveries[c])
+            active &= ~(bad & (recoveries >= self.max_recoveries))
+            retry = bad & active
+            if retry.any():  # rolled back, restarted from rest with heavier masses
+                recoveries[retry] += 1
+                safety[retry] *= 4.0
+                self.st.assign_copies(backup, m, retry)
                 res, disp = self._measures()
-                self._masses(safety)
-                self._reset_dynamics()  # the rolled-back state restarts from rest
-            else:
-                history.append(float(res.max()))
-                kinetic.append(self._kinetic_energy())
-                marks.append((total, self._progress(res, disp)))
-                converged = bool(np.all(self.tolerances.met(res, disp)))
-                backup.assign(self.st)
-                if progress is not None:
-                    progress(total, float(res.max()))
-                if not converged:
-                    message = self._gives_up(marks, max_iter)
-                    if message:
-                        break
-                if converged:
-                    break
-                if done >= self.chunk:  # a full chunk: masses from the current tangent
-                    self._masses(safety)
-                    if self.method != "viscous":
-                        self._reset_dynamics()
-                else:
-                    # every copy stopped at an iterate the in-loop check accepted, which the host's
-                    # evaluation of all static effects (another summation order) puts just above a
-                    # tolerance: the copies move on from there with a stricter in-loop check
-                    in_loop = [0.5 * t for t in in_loop]
-                    self.slots.tol.fill_(self._k.vec2(*in_loop))
-                    self.slots.frozen.zero_()
-                    self.slots.valid.zero_()
-        return SolveResult(converged=converged, iterations=total, residual=res, method=f"relax-{self.method}",
-                           message=message, history=history, kinetic_energy=kinetic, wall_s=time.perf_counter() - t0,
-                           state=self.st.copy(), displacement_residual=disp, tolerances=self.tolerances)
+                self._masses(safety, retry)
+                self._reset_dynamics(retry)
+            if not good.any():
+                continue
+            last = np.where(good, res, last)
+            history.append(float(res[good].max()))
+            kinetic.append(self._kinetic_energy())
+            p = self._progress(res, disp)
+            met = good & self.tolerances.met(res, disp)
+            converged |= met
+            active &= ~met
+            backup.assign_copies(self.st, m, good)
+            if progress is not None:
+                progress(int(total[todo].max()), float(res[good].max()))
+            for c in np.flatnonzero(good & active):
+                marks[c].append((int(total[c]), float(p[c])))
+                reason[c] = self._gives_up(marks[c], int(max_iter[c]))
+                if reason[c]:
+                    active[c] = False
+            full = good & active & ~stopped
+            if full.any():  # a full chunk: masses from the current tangent
+                self._masses(safety, full)
+                if self.method != "viscous":
+                    self._reset_dynamics(full)
+            again = good & active & stopped
+            if again.any():
+                # the copy stopped at an iterate the in-loop check accepted, which the host's
+                # evaluation of all static effects (another summation order) puts just above a
+                # tolerance: it moves on from there with a stricter in-loop check
+                in_loop[again] *= 0.5
+                self.slots.tol.assign(in_loop.astype(m.types.np))
+                self._columns([self.slots.frozen, self.slots.valid], again)
+        self.slots.hold.zero_()
+        return SolveResult(converged=bool(converged[todo].all()), iterations=int(total[todo].max()), residual=res,
+                           method=f"relax-{self.method}", message=joined_reasons(reason, todo), history=history,
+                           kinetic_energy=kinetic, wall_s=time.perf_counter() - t0, state=self.st.copy(),
+                           displacement_residual=disp, tolerances=self.tolerances, copy_converged=converged,
+                           copy_iterations=total, copy_reason=reason)

@@ -6,6 +6,29 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
+#: the reason of a copy a solve was not asked to solve (``copies`` mask)
+NOT_ASKED = "not solved (not among the copies asked for)"
+
+
+def copy_mask(copies, n_copies: int) -> np.ndarray:
+    """A boolean mask of the copies to solve: None (all) or a boolean array (n_copies,)."""
+    if copies is None:
+        return np.ones(n_copies, dtype=bool)
+    mask = np.asarray(copies)
+    if mask.dtype != bool or mask.shape != (n_copies,):
+        raise ValueError(f"copies must be None or a boolean mask of shape ({n_copies},); got {mask.dtype} "
+                         f"{mask.shape}")
+    return mask.copy()
+
+
+def joined_reasons(reason: list, todo: np.ndarray) -> str:
+    """One message from the per-copy reasons of the copies solved: the reason itself for one copy,
+    else 'copy c: reason; ...' for those that failed."""
+    if len(reason) == 1:
+        return reason[0]
+    return "; ".join(f"copy {c}: {r}" for c, r in enumerate(reason) if todo[c] and r)
+
+
 class NotConverged(RuntimeError):
     """Raised where an equilibrium was required and the solver did not reach its tolerance."""
 
@@ -25,7 +48,10 @@ class SolveResult:
     history: the largest force measure over copies after each Newton iteration or relaxation chunk.
     kinetic_energy: relaxation only: the fictitious kinetic energy (aJ per unit dt^2, summed over
         copies) at the start and after each chunk; empty for Newton.
-    state: the final state; an equilibrium only if ``converged``.
+    state: the final state; an equilibrium only if ``converged`` (per copy: ``copy_converged``).
+    copy_converged, copy_iterations, copy_reason: per copy, whether it converged, its iterations and
+        the reason it did not ('' where it did; ``NOT_ASKED`` for a copy the solve was not asked
+        to solve). ``converged`` and ``iterations`` are their all and max over the copies solved.
     """
 
     converged: bool
@@ -41,6 +67,10 @@ class SolveResult:
     displacement_residual: np.ndarray | None = None
     tolerances: object = None
     error_estimate: np.ndarray | None = None
+    copy_converged: np.ndarray | None = None  # per copy: it met the stopping rule (False: not solved)
+    copy_iterations: np.ndarray | None = None  # per copy: its iterations
+    copy_reason: list | None = None  # per copy: why it did not converge ('' if it did)
+    copy_method: list | None = None  # per copy: the solvers that ran (the route); None: ``method`` for all
 
     @property
     def max_residual(self) -> float:
