@@ -410,6 +410,6 @@ def convergence_orders(history, floor: float = 1e-11) -> list[float]:
     out = []
     for k in range(1, len(r) - 1):
         a, b, c = r[k - 1], r[k], r[k + 1]
-        if c > floor and c < b < min(a, 1e-2):
+        if np.isfinite(a) and c > floor and c < b < min(a, 1e-2):
             out.append(float(np.log(c / b) / np.log(b / a)))
     return out

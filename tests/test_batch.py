@@ -1,0 +1,80 @@
+"""Batches of differing spatulas (issue 11): per-copy parameters, per-copy solvers (a copy that
+fails is reported and leaves the others bit-identical) and the pull-off in lockstep."""
+import numpy as np
+import pytest
+
+from warpgecko.gecko.spatula import SpatulaParams, build_spatula
+from warpgecko.solvers.newton import Newton
+from warpgecko.solvers.relaxation import Relaxation
+from warpgecko.solvers.route import solver_route
+
+COARSE = SpatulaParams(n_pad=20, n_shaft=4)
+VARIANTS = [COARSE, COARSE.with_(A_H=0.14), COARSE.with_(E=4.0, nu=0.3), COARSE.with_(alpha_sp_deg=45.0, h=12.0)]
+Z = -9.0  # nm: the clamp lowered until the pads feel the substrate (initial gap 10 nm)
+
+
+def _solve(params, solver_of, poison=None, z=Z):
+    """Solve ``params`` (one batch) at clamp displacement z from the reference state; ``poison``:
+    a copy whose start is made non-finite. Returns the result and the batch."""
+    sp = build_spatula(params, device="cpu")
+    st = sp.scene.state()
+    if poison is not None:
+        x, sl = st.x.numpy(), sp.model.copy_slices("node")[poison]
+        x[sl.start + 1: sl.stop] = np.nan
+        st.x.assign(x)
+    ctl = sp.scene.control()
+    ctl.set_displacement((0.0, 0.0, z))
+    return solver_of(sp.scene).solve(st, ctl), sp
+
+
+def _copy(res, sp, c):
+    sl_n, sl_f = sp.model.copy_slices("node")[c], sp.model.copy_slices("frame")[c]
+    return res.state.positions()[sl_n], res.state.rotations()[sl_f]
+
+
+def test_per_copy_parameters_reach_the_model_and_the_adhesion():
+    sp = build_spatula(VARIANTS, device="cpu")
+    a = sp.adhesion.params.a.numpy().reshape(4, -1)
+    assert a[1, 0] == pytest.approx(a[0, 0] * 0.14 / 0.1) and np.all(a[2] == a[0])
+    assert np.all(sp.adhesion.params.h.numpy().reshape(4, -1)[3] == 12.0)
+    Cs = sp.model.host["edge_Cs"].reshape(4, -1, 3)
+    assert Cs[2, 0, 2] == pytest.approx(2.0 * Cs[0, 0, 2])  # EA doubles with E
+    assert sp.clamp_heights0[3] < sp.clamp_heights0[0]  # 45 degrees: a lower clamp
+    with pytest.raises(ValueError, match="n_pad"):
+        build_spatula([COARSE, COARSE.with_(n_pad=30)], device="cpu")
+    with pytest.raises(ValueError, match="A_H"):
+        build_spatula([COARSE, COARSE.with_(A_H=-1.0)], device="cpu")
+
+
+@pytest.mark.parametrize("solver_of, z", [
+    (lambda sc: Newton(sc), -2.0),  # the pads 8 nm above the substrate: Newton alone converges
+    (lambda sc: Relaxation(sc, tol=1e-7, max_recoveries=1), -2.0),
+    (lambda sc: solver_route(sc, newton_first=25), Z),  # Newton fails (a jump to contact): relaxation, Newton
+], ids=["newton", "relaxation", "route"])
+def test_each_copy_equals_its_single_solve_and_a_failing_copy_poisons_none(solver_of, z):
+    batch, sp = _solve(VARIANTS, solver_of, z=z)
+    assert batch.converged and batch.copy_converged.all()
+    for c, p in enumerate(VARIANTS):
+        single, sp1 = _solve([p], solver_of, z=z)
+        assert single.converged
+        x1, q1 = _copy(single, sp1, 0)
+        xb, qb = _copy(batch, sp, c)
+        assert np.array_equal(x1, xb) and np.array_equal(q1, qb), f"copy {c} differs from its single solve"
+        assert batch.copy_iterations[c] == single.copy_iterations[0]
+    # a copy whose start is not finite fails with its reason; the others are bit-identical
+    bad, spb = _solve(VARIANTS[:2] + [COARSE] + VARIANTS[2:], solver_of, poison=2, z=z)
+    assert not bad.converged and not bad.copy_converged[2] and bad.copy_converged[[0, 1, 3, 4]].all()
+    assert "non-finite" in bad.copy_reason[2] and "copy 2" in bad.message
+    for c, cb in zip(range(4), (0, 1, 3, 4)):
+        assert all(np.array_equal(a, b) for a, b in zip(_copy(batch, sp, c), _copy(bad, spb, cb)))
+
+
+def test_route_with_copies_mask_leaves_the_others_alone():
+    sp = build_spatula(VARIANTS[:2], device="cpu")
+    st, ctl = sp.scene.state(), sp.scene.control()
+    ctl.set_displacement((0.0, 0.0, Z))
+    res = solver_route(sp.scene, newton_first=25).solve(st, ctl, copies=np.array([False, True]))
+    assert res.converged and list(res.copy_converged) == [False, True]
+    assert "not solved" in res.copy_reason[0]
+    assert np.array_equal(res.state.positions()[sp.model.copy_slices("node")[0]],
+                          st.positions()[sp.model.copy_slices("node")[0]])
