@@ -78,3 +78,16 @@ def test_route_with_copies_mask_leaves_the_others_alone():
     assert "not solved" in res.copy_reason[0]
     assert np.array_equal(res.state.positions()[sp.model.copy_slices("node")[0]],
                           st.positions()[sp.model.copy_slices("node")[0]])
+
+
+def test_run_batch_refuses_bad_settings_before_any_work():
+    from warpgecko.gecko.spatula_batch import run_batch
+
+    with pytest.raises(ValueError, match="unknown spatula setting"):
+        run_batch([COARSE], n_elements=3)
+    with pytest.raises(ValueError, match="du"):
+        run_batch([COARSE], du=-1.0)
+    with pytest.raises(ValueError, match="accuracy"):
+        run_batch([COARSE], accuracy="rough")
+    with pytest.raises(ValueError, match="SpatulaParams"):
+        run_batch([])

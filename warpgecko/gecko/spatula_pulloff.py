@@ -370,11 +370,9 @@ class Pulloff:
         return measure_copies(self.sp, state, self.ctl, self.cfg)[0]
 
     def run(self, state=None) -> PulloffResult:
-        bar = Progress("spatula pull-off", {}, enabled=self.progress)
+        proto = CopyProtocol(self.cfg, self.sp.params, self.sp.clamp_height0)
+        bar = proto._bar = Progress("spatula pull-off", proto._plan(0.0), enabled=self.progress)
         try:
-            proto = CopyProtocol(self.cfg, self.sp.params, self.sp.clamp_height0, bar)
-            bar.plan = proto._plan(0.0)
-            bar.order = list(bar.plan)
             outcome = drive(self.sp, self.solver, [proto], state, self.cfg)[0]
             if isinstance(outcome, Exception):
                 raise outcome
