@@ -80,9 +80,12 @@ def rod(dtype) -> SimpleNamespace:
         f: wp.array(dtype=vec3),
         tau: wp.array(dtype=vec3),
     ):
-        """Adds stretch-shear (threads < n_edges) and bend-twist (the rest) forces; one launch."""
+        """Adds stretch-shear (threads < n_edges) and bend-twist (the rest) forces; one launch (the
+        terms of copies held by a solver, ``live.hold``, skipped)."""
         tid = wp.tid()
         if tid < n_edges:
+            if live.hold[topo.edge_copy[tid]] != 0:
+                return
             i = topo.edge_i[tid]
             j = topo.edge_j[tid]
             k = topo.edge_frame[tid]
@@ -92,6 +95,8 @@ def rod(dtype) -> SimpleNamespace:
             wp.atomic_add(tau, k, tk)
         else:
             h = tid - n_edges
+            if live.hold[topo.hinge_copy[h]] != 0:
+                return
             a = topo.hinge_a[h]
             b = topo.hinge_b[h]
             W, ta, tb = bend_twist(p, live, h, q[a], q[b])

@@ -11,7 +11,8 @@ generalized forces on the stencil's degrees of freedom (nN on nodes, aJ on frame
 effect), indexed by the stencil number s. ``live`` (``Live``) holds what a launch reads from the
 State and the Control, passed explicitly with every launch and never stored in ``p``:
 ``live.aux[s]``, a per-term integer of ``State.aux`` (e.g. a seta tip's branch), and
-``live.act[c]``, a per-copy activation of the Control (e.g. the pad's attraction factor).
+``live.act[c]``, a per-copy activation of the Control (e.g. the pad's attraction factor), and
+``live.hold[c]``: the forces kernels skip the terms of a copy a solver holds (``Control.hold``).
 For each (shape, func, Params) this module builds
 
 * ``forces``: gathers the state, calls func and scatter-adds the forces (atomics);
@@ -51,6 +52,7 @@ def live_type(dtype):
     class Live:
         aux: wp.array(dtype=wp.int32)  # per term: an integer of State.aux (or a dummy of length 1)
         act: wp.array(dtype=dtype)  # per copy: an activation of the Control (or ones)
+        hold: wp.array(dtype=wp.int32)  # per copy: != 0 where a solver needs no forces (Control.hold)
 
     return Live
 
@@ -110,6 +112,8 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None) -> Simp
                    f: wp.array(dtype=vec3), tau: wp.array(dtype=vec3)):
             s = wp.tid()
             e = items[s]
+            if live.hold[topo.edge_copy[e]] != 0:
+                return
             i = topo.edge_i[e]
             j = topo.edge_j[e]
             k = topo.edge_frame[e]
@@ -161,6 +165,8 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None) -> Simp
                    f: wp.array(dtype=vec3), tau: wp.array(dtype=vec3)):
             s = wp.tid()
             h = items[s]
+            if live.hold[topo.hinge_copy[h]] != 0:
+                return
             a = topo.hinge_a[h]
             b = topo.hinge_b[h]
             W, ta, tb = func(p, live, s, q[a], q[b])
@@ -206,6 +212,8 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None) -> Simp
                    f: wp.array(dtype=vec3), tau: wp.array(dtype=vec3)):
             s = wp.tid()
             n = items[s]
+            if live.hold[topo.node_copy[n]] != 0:
+                return
             W, fn = func(p, live, s, x[n])
             wp.atomic_add(f, n, fn)
 

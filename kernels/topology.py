@@ -10,3 +10,6 @@ class Topology:
     edge_frame: wp.array(dtype=wp.int32)  # frame carried by each edge
     hinge_a: wp.array(dtype=wp.int32)  # first frame of each hinge
     hinge_b: wp.array(dtype=wp.int32)  # second frame of each hinge
+    node_copy: wp.array(dtype=wp.int32)  # the copy of each node, edge and hinge (``Model``)
+    edge_copy: wp.array(dtype=wp.int32)
+    hinge_copy: wp.array(dtype=wp.int32)

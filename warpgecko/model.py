@@ -97,7 +97,7 @@ class Model:
             else:
                 setattr(self, k, arr(v.astype(t.np), self.dtype))
         topo = Topology()
-        for k in ("edge_i", "edge_j", "edge_frame", "hinge_a", "hinge_b"):
+        for k in ("edge_i", "edge_j", "edge_frame", "hinge_a", "hinge_b", "node_copy", "edge_copy", "hinge_copy"):
             setattr(topo, k, getattr(self, k))
         self.topology = topo
         R = rod(self.dtype)

@@ -56,11 +56,14 @@ class Control:
     clamped nodes' reference positions, ``load_factor`` (-) scaling applied loads, and
     ``activations``: per-copy factors that effects read (name -> array (n_copies,); e.g. the pad's
     ``attraction``, 1 the full law, 0 its repulsive wall only). ``Scene.control()`` makes one with
-    every activation its effects declare, at their defaults."""
+    every activation its effects declare, at their defaults. ``hold``: a solver's own per-copy
+    int32 flags (None: none), set on its internal control: the copies it holds in place, whose
+    terms the stencils' forces launches skip; ``assign`` and ``copy`` leave it out."""
 
     displacement: wp.array
     load_factor: wp.array
     activations: dict[str, wp.array] = field(default_factory=dict)
+    hold: wp.array | None = None
 
     @staticmethod
     def _per_copy(name: str, value, n: int, width: int = 0) -> np.ndarray:

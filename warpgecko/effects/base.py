@@ -30,7 +30,8 @@ class Stencil:
     for r2. What a launch reads from the State and the Control is passed with it (``live``):
     ``aux``, the key of a per-term integer array of ``State.aux``, and ``activation``, the name of
     a per-copy activation of the ``Control`` (``Control.activations``; a control without it, or
-    none, means the activation's default 1)."""
+    none, means the activation's default 1), and the Control's ``hold`` (copies whose terms the
+    forces launch skips)."""
 
     def __init__(self, model, shape: str, func, params, items, columns=None, aux: str | None = None,
                  activation: str | None = None, opposite=None):
@@ -47,6 +48,7 @@ class Stencil:
         self._work = None
         self._no_aux = wp.zeros(1, dtype=wp.int32, device=model.device)
         self._ones = wp.ones(model.n_copies, dtype=model.dtype, device=model.device)
+        self._no_hold = wp.zeros(model.n_copies, dtype=wp.int32, device=model.device)
 
     def live(self, state, control=None):
         """The per-launch inputs from ``state`` and ``control`` (``kernels.stencils.live_type``)."""
@@ -54,6 +56,8 @@ class Stencil:
         lv.aux = state.aux[self.aux] if self.aux is not None else self._no_aux
         act = control.activations.get(self.activation) if control is not None and self.activation else None
         lv.act = self._ones if act is None else act
+        hold = control.hold if control is not None else None
+        lv.hold = self._no_hold if hold is None else hold
         return lv
 
     def launch_forces(self, state, f, tau, control=None) -> None:

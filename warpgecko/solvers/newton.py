@@ -179,7 +179,8 @@ class Newton:
     def _damped_step(self, st, control, x0, q0, dq, solve, lam, moving):
         """Deuflhard's damping (module docstring) from (x0, q0) along dq, starting at ``lam``, for
         each copy of ``moving`` on its own. Returns (lam, dq_bar, message) per copy with st moved
-        to every accepted step; a copy with a message failed and is left at (x0, q0)."""
+        to every accepted step, and (g, res) there; a copy with a message failed and is left at
+        (x0, q0)."""
         B = self.scene.model.n_copies
         n_dq = self._norm(dq)
         lam = np.where(moving, lam, 0.0)
@@ -196,6 +197,7 @@ class Newton:
             pending[mask] = False
 
         damping = f"damping failed: no acceptable step down to a = {LAMBDA_MIN:g} (a singular or folding path?)"
+        placed = None  # (a, moving copies, g, res) of the last evaluated placement
         while pending.any():
             fail(pending & (tries > self.max_halvings), damping)
             if not pending.any():
@@ -203,6 +205,7 @@ class Newton:
             tries[pending] += 1
             self._move(st, x0, q0, dq, lam, moving & ~failed)
             g, res = self._forces(st, control)
+            placed = (lam.copy(), moving & ~failed, g, res)
             finite = self._finite(g)
             nf = pending & ~finite
             lam[nf] *= 0.5
@@ -226,8 +229,11 @@ class Newton:
             lam[grow] = np.minimum(1.0, mu)[grow]  # the estimate allows a longer step
             grown |= grow
             pending &= ~(ev & ~reject & ~grow)  # accepted
-        self._move(st, x0, q0, dq, lam, moving & ~failed)
-        return lam, dq_bar, message
+        final = moving & ~failed
+        if placed is not None and np.array_equal(placed[1], final) and np.array_equal(placed[0][final], lam[final]):
+            return lam, dq_bar, message, placed[2], placed[3]  # st is at the accepted steps already
+        self._move(st, x0, q0, dq, lam, final)
+        return (lam, dq_bar, message) + self._forces(st, control)
 
     # ------------------------------------------------------------------ solve
     def solve(self, state, control, max_iter: int | None = None, copies=None) -> SolveResult:
@@ -314,14 +320,13 @@ class Newton:
                     guess = np.minimum(1.0, prev_n * self._norm(prev_bar) / np.where(denom > 0, denom, 1.0) * prev_lam)
                 lam = np.where(a, np.where(denom > 0, np.maximum(guess, LAMBDA_MIN), 1.0), lam)
             lam = np.where(active, np.minimum(lam, self._step_cap(dq)), lam)
-            lam, dq_bar, msg = self._damped_step(st, control, x0, q0, dq, solve, lam, active)
+            lam, dq_bar, msg, g, res = self._damped_step(st, control, x0, q0, dq, solve, lam, active)
             it[active] += 1
             failed = active & np.array([bool(t) for t in msg])
             for c in np.flatnonzero(failed):
                 reason[c] = msg[c]
             stepped = active & ~failed
             active &= ~failed
-            g, res = self._forces(st, control)
             if stepped.any():
                 history.append(float(res[stepped].max()))
             on = stepped[self._copy]

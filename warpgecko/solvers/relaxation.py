@@ -121,6 +121,7 @@ class Relaxation:
         s.hold = wp.zeros(B, dtype=wp.int32, device=dev)
         s.iters = wp.zeros(B, dtype=wp.int32, device=dev)
         self.slots = s
+        self.ctl.hold = s.hold  # held copies' forces are skipped in the loop (zero outside it)
         fs = K.Fire()
         for name in ("dt", "alpha", "dt_old", "mix"):
             setattr(fs, name, wp.zeros(B, dtype=dtype, device=dev))
@@ -329,6 +330,7 @@ class Relaxation:
             start_res = np.maximum(last, self.tol)
             before = self.slots.iters.numpy().astype(np.int64)
             self._run_chunk()
+            self.slots.hold.zero_()  # the host's checks evaluate every copy
             total += np.where(active, self.slots.iters.numpy() - before, 0)
             res, disp = self._measures()
             bad = active & ((self.slots.bad.numpy() != 0) | ~np.isfinite(res) | (res > 1e6 * start_res))
