@@ -18,7 +18,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 SCRIPTS = ("spatula_pulloff.py", "seta_pulloff.py", "bench_relaxation.py", "accuracy_vs_time.py",
-           "cantilever_demo.py", "pyelastica_reference.py", "convergence_study.py")
+           "cantilever_demo.py", "pyelastica_reference.py", "convergence_study.py", "bench_spatula_batch.py")
 LAW = ROOT / "tests" / "data" / "spatula_pulloff_paper.json"
 
 
@@ -60,6 +60,8 @@ BAD = {
     "cantilever_demo.py": [["--elements", "0"], ["--load", "-5"], ["--device", "tpu"]],
     "convergence_study.py": [["--cases", "slender,glass"], ["--device", "tpu"]],
     "pyelastica_reference.py": [["--elements", "0"], ["--load", "-1"], ["--tol", "0"], ["--max-wall-s", "nan"]],
+    "bench_spatula_batch.py": [["--sizes", "1,0"], ["--accuracy", "perfect"], ["--n-pad", "0"], ["--du", "-1"],
+                               ["--cv", "-0.1"], ["--device", "tpu"]],
 }
 CASES = [(s, flag) for s, flags in BAD.items() for flag in flags]
 

@@ -378,7 +378,6 @@ class Relaxation:
                 in_loop[again] *= 0.5
                 self.slots.tol.assign(in_loop.astype(m.types.np))
                 self._columns([self.slots.frozen, self.slots.valid], again)
-        self.slots.hold.zero_()
         return SolveResult(converged=bool(converged[todo].all()), iterations=int(total[todo].max()), residual=res,
                            method=f"relax-{self.method}", message=joined_reasons(reason, todo), history=history,
                            kinetic_energy=kinetic, wall_s=time.perf_counter() - t0, state=self.st.copy(),
