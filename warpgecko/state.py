@@ -33,6 +33,16 @@ class State:
             else:
                 self.aux[k] = wp.clone(a)
 
+    def assign_copies(self, other: "State", model, copies: np.ndarray) -> None:
+        """Copy x, q, v, w of the copies ``copies`` (boolean mask per copy) of ``model`` from
+        ``other``; the other copies and ``aux`` (which no solver changes) are left as they are."""
+        nodes, frames = copies[model.host["node_copy"]], copies[model.host["frame_copy"]]
+        for a, b, on in ((self.x, other.x, nodes), (self.v, other.v, nodes), (self.q, other.q, frames),
+                         (self.w, other.w, frames)):
+            h = a.numpy()
+            h[on] = b.numpy()[on]
+            a.assign(h)
+
     def positions(self) -> np.ndarray:
         return self.x.numpy().astype(np.float64)
 
@@ -46,11 +56,14 @@ class Control:
     clamped nodes' reference positions, ``load_factor`` (-) scaling applied loads, and
     ``activations``: per-copy factors that effects read (name -> array (n_copies,); e.g. the pad's
     ``attraction``, 1 the full law, 0 its repulsive wall only). ``Scene.control()`` makes one with
-    every activation its effects declare, at their defaults."""
+    every activation its effects declare, at their defaults. ``hold``: a solver's own per-copy
+    int32 flags (None: none), set on its internal control: the copies it holds in place, whose
+    terms the stencils' forces launches skip; ``assign`` and ``copy`` leave it out."""
 
     displacement: wp.array
     load_factor: wp.array
     activations: dict[str, wp.array] = field(default_factory=dict)
+    hold: wp.array | None = None
 
     @staticmethod
     def _per_copy(name: str, value, n: int, width: int = 0) -> np.ndarray:
