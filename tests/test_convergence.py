@@ -14,7 +14,8 @@ import pytest
 
 from warpgecko import Newton, Relaxation, RelaxThenNewton
 from warpgecko.protocol import follow
-from warpgecko.verification import CASES, L, curved, default_routes, diameter_for_ratio, mixed, straight
+from warpgecko.solvers.route import solver_route
+from warpgecko.verification import CASES, L, bend45, curved, default_routes, diameter_for_ratio, mixed, straight
 
 
 @pytest.fixture(scope="module")
@@ -138,6 +139,59 @@ def test_stagnation_ends_the_solve_with_a_reason():
         pytest.skip("the relaxation happened to reach 2.5 x its force floor")
     assert "stagnated" in res.message or "too slow" in res.message, res.message
     assert len(res.history) <= 2 * 6 + 400
+
+
+@pytest.mark.parametrize("soft_root", [True, False])
+def test_default_route_solves_a_stiffness_jump_at_a_reachable_tolerance(soft_root):
+    """E x 1e6 between the halves: the force measure's round-off floor (the stiff half's) is above
+    the route's default tol 1e-6 (issue 12: ``solver_route`` refused the scene). The route raises
+    it to a reachable one and says so; the displacement measure keeps the soft half balanced, so
+    the state is within 1e-6 L of the discrete equilibrium."""
+    scene, _ = mixed(40, soft_root)
+    floor = scene.roundoff_floor()
+    assert floor > 0.5e-6  # the default 1e-6 is out of reach
+    routes = {}
+    for solver in ("newton", "relax"):
+        with pytest.warns(UserWarning, match="round-off floor"):
+            routes[solver] = solver_route(scene, solver=solver)
+    for tol in (routes["newton"].tolerances["relaxation"], routes["relax"].tolerances):
+        assert 2.0 * floor <= tol.force <= 10.0 * floor
+    m = scene.model
+    res = routes["newton"].solve(m.state(), m.control())
+    assert res.converged, res.message
+    assert Newton(scene).error_estimate(res.state, m.control()).max() <= 1e-6
+
+
+@pytest.mark.parametrize("n", [16, 32])
+@pytest.mark.parametrize("method", ["viscous", "kinetic", "fire"])
+def test_45_degree_bend_relaxes_to_the_newton_equilibrium(n, method):
+    """The 45-degree bend (E = 1e7, unit square section, tip load 600 out of plane) at tol 1e-8,
+    where issue 12 saw the relaxation hover at 1.08e-8 until the wall-clock cap: it converges
+    within a few chunks, on Newton's equilibrium to its error estimate."""
+    scene, t = bend45(n)
+    m = scene.model
+    ref = Newton(scene).solve(m.state(), m.control()).require()
+    res = Relaxation(scene, method=method, tol=1e-8).solve(m.state(), m.control())
+    assert res.converged, res.message
+    assert len(res.history) <= 40
+    est = Newton(scene).error_estimate(res.state, m.control()).max()
+    dist = np.abs(res.state.positions() - ref.state.positions()).max() / (100.0 * np.pi / 4)
+    assert dist <= 2.0 * est + 1e-14 and est <= 1e-6
+    assert abs(ref.state.positions()[t][2] - 53.6) < 0.5  # Bathe-Bolourchi's tip: z about 53.4 of R = 100
+
+
+def test_45_degree_bend_at_its_round_off_floor_stops_when_it_stagnates():
+    """32 elements, tol 2.1 x the force floor: viscous relaxation hovers above it; the solve ends
+    within a bounded number of chunks, not converged, with the reason -- or converges."""
+    scene, _ = bend45(32)
+    m = scene.model
+    res = Relaxation(scene, tol=2.1 * scene.roundoff_floor(), disp_tol=1e-15).solve(m.state(), m.control())
+    if res.converged:
+        pytest.skip("the relaxation happened to reach 2.1 x its force floor")
+    assert "stagnated" in res.message, res.message
+    assert len(res.history) <= 200
+    with pytest.raises(Exception, match="did not converge"):
+        res.require()
 
 
 def test_top_level_exports_the_effects():

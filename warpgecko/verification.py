@@ -72,14 +72,29 @@ def curved(n: int, load: float = 2.0, d: float = 100.0, device="cpu"):
     return _scene(net, bf, np.array([0.3 * P, 0.0, -P]), device)
 
 
-def _scene(net, boundary_frame, force, device):
+def bend45(n: int, load: float = 600.0, device="cpu"):
+    """The 45-degree bend (Bathe and Bolourchi 1979): an arc of radius 100 nm over 45 degrees in the
+    xy-plane, unit square section, E = 1e7 GPa, nu = 0, a tip force ``load`` (nN) along +z, out of
+    its plane (the classic load 600 moves the tip by about half the radius)."""
+    n = positive_int("n (elements)", n)
+    sec, mat = Section.rectangle(1.0, 1.0, nu=0.0), Material(1e7, 0.0)
+    t = np.linspace(0.0, np.pi / 4, n + 1)
+    R = 100.0
+    net = RodNetwork()
+    e = net.add_polyline(np.column_stack([R * np.sin(t), R * (1 - np.cos(t)), 0 * t]), sec, mat, d1=(0, 0, 1))
+    bf = net.add_boundary_frame(e[0])
+    return _scene(net, bf, np.array([0.0, 0.0, float(positive("load (tip force, nN)", load))]), device,
+                  length=R * np.pi / 4)
+
+
+def _scene(net, boundary_frame, force, device, length: float = L):
     from . import Clamp, Elasticity, Model, PointLoad, Scene
 
     model = Model(net, device=device)
     tip = net.n_nodes - 1
     scene = Scene(model, [Elasticity(model), PointLoad(model, [tip], force)],
                   [Clamp(model, nodes=[0], frames=[boundary_frame])], force_scale=float(np.linalg.norm(force)),
-                  length_scale=L)
+                  length_scale=length)
     return scene, tip
 
 

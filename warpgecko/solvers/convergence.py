@@ -28,6 +28,7 @@ precision: the in-loop and host checks of the same forces give the same answer.
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,6 +82,29 @@ def tolerances(scene, force: float | None = None, displacement: float | None = N
                              f"{scene.model.dtype.__name__} ({floor:.2e}); it could never be reached")
         out.append(value)
     return Tolerances(*out)
+
+
+def reachable_force_tol(scene, tol: float | None) -> float | None:
+    """A force tolerance the scene can reach: ``tol`` (None: left to the solvers' defaults) where it
+    is at least twice the scene's round-off floor of the force measure, else FLOOR_MARGIN x that
+    floor, with a warning that says so. The force measure's floor is set by the stiffest element
+    (a rod whose E jumps by 1e6 between its halves), while
+    the displacement measure's is not: with its tolerance, that one still bounds the error of the
+    soft parts, so raising the force tolerance to the floor loses no accuracy that round-off had
+    allowed."""
+    if tol is None:
+        return None
+    tol = float(tol)
+    if not (np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol (relative residual) must be > 0; got {tol!r}")
+    floor = scene.roundoff_floor()
+    if tol >= 2.0 * floor:
+        return tol
+    raised = FLOOR_MARGIN * floor
+    warnings.warn(f"tol (relative residual) = {tol:g} is below twice this scene's round-off floor of the force "
+                  f"measure ({floor:.2e} in {scene.model.dtype.__name__}, set by its stiffest element): using "
+                  f"{raised:.3g}; the displacement measure (disp_tol) still bounds the error", stacklevel=3)
+    return raised
 
 
 def dofs(scene, node_mass, frame_mass, mass_factor):

@@ -10,6 +10,7 @@ as the presets' (``warpgecko.gecko.presets``), so that the same settings give th
 from __future__ import annotations
 
 from ..validation import choice
+from .convergence import reachable_force_tol
 from .hybrid import RelaxThenNewton
 from .relaxation import Relaxation
 
@@ -21,7 +22,11 @@ def solver_route(scene, solver: str = "newton", method: str = "viscous", tol: fl
                  tangent: str = "exact", newton_first: int = 0, max_newton_iter: int = 100):
     """The solver for ``scene``: 'relax' (``Relaxation``) or 'newton' (``RelaxThenNewton``).
     ``tol``: the relaxation's tolerance on the scene's dimensionless residual; ``tangent``:
-    'exact' or 'effects' (each effect's own, e.g. the paper's approximate adhesion tangent)."""
+    'exact' or 'effects' (each effect's own, e.g. the paper's approximate adhesion tangent). A
+    ``tol`` below what the scene's round-off lets the force measure reach (a stiffness contrast) is
+    raised to a reachable one with a warning (``convergence.reachable_force_tol``); the solver's
+    ``tolerances`` say what it uses."""
+    tol = reachable_force_tol(scene, tol)
     if choice("solver", solver, ("relax", "newton")) == "relax":
         return Relaxation(scene, method=method, tol=tol)
     return RelaxThenNewton.on(scene, method=method, tol=tol, tangent=tangent, max_newton_iter=max_newton_iter,
