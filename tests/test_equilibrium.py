@@ -42,6 +42,29 @@ def test_branched_tree_relaxation_matches_newton():
     assert np.abs(r.state.positions() - ref.state.positions()).max() <= 1e-6 * 3 * 400.0
 
 
+@pytest.mark.parametrize("route", [False, True])
+def test_a_callers_stop_ends_the_relaxation_unconverged_with_its_reason(route):
+    """``stop(state)`` is asked after every unconverged chunk; its reason ends the solve there (also
+    through the Newton route), and without it the same solve converges."""
+    L = 1000.0
+    c = cantilever(30, length=L, tip_force=(0.0, 0.0, -5.0 * EI / L**2))
+    m = c.model
+    x0 = m.state().positions()
+    seen = []
+
+    def stop(state):
+        seen.append(float(np.abs(state.positions() - x0).max()))
+        return "moved more than 0.1 L" if seen[-1] > 0.1 * L else ""
+
+    relax = Relaxation(c.scene, chunk=200)
+    solver = RelaxThenNewton(Relaxation(c.scene, tol=1e-4, disp_tol=1e-4, chunk=200), Newton(c.scene), relax) \
+        if route else relax
+    res = solver.solve(m.state(), m.control(), stop=stop)
+    assert not res.converged and res.message == "moved more than 0.1 L"
+    assert seen[-1] > 0.1 * L and all(d <= 0.1 * L for d in seen[:-1 - route])
+    assert solver.solve(m.state(), m.control()).converged
+
+
 def test_newton_route_newton_first_and_fallback_reach_the_same_equilibrium():
     """The Newton route with Newton tried first: a small load step is Newton's alone; the full
     load from the straight rod is beyond a 3-iteration budget, so the relaxation takes it to the

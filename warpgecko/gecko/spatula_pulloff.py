@@ -20,6 +20,8 @@ the clamp pulls the spatula away from the substrate. Phases:
 A jump is a dynamic event: detected when a step moves some node by more than
 ``jump_factor`` |du| + ``jump_floor`` (a continuous branch moves with the clamp), located by
 bisection to ``locate_tol`` and recorded as a marked pair of rows, never as a path of equilibria.
+A bisection midpoint whose relaxation has moved that far from the last stable state is stopped
+there and counted past the fold (its settling on the far branch would only confirm the jump).
 On the pull branch a jump is the jump-off only if, under the full law, it leaves at most
 ``jump_off_adhered_fraction`` of the adhered length; a smaller loss is the peel front advancing by a
 jump of about one element (a mesh coarser than the ~1 nm the front needs), recorded as a
@@ -116,12 +118,13 @@ class Pulloff:
         front = float(sp.adhesion.quad_S[on].max()) if on.any() else 0.0
         return float(R[0, 2]), float(on.sum() * sp.params.L_p / gap.size), front, float(gap.min())
 
-    def solve(self, z: float, guess, branch: str, required: bool = True) -> Row | None:
+    def solve(self, z: float, guess, branch: str, required: bool = True, stop=None) -> Row | None:
         """The equilibrium at clamp displacement z from ``guess``. If no solver converges: raise,
-        or (``required=False``, used while locating a jump) return None."""
+        or (``required=False``, used while locating a jump) return None. ``stop``: passed to the
+        solver (``Relaxation.solve``, ``RelaxThenNewton.solve``)."""
         self.ctl.set_displacement((0.0, 0.0, z))
         cap = None if required else self.cfg.locate_max_iter  # for relaxation, near a fold
-        res = self.solver.solve(guess, self.ctl, max_iter=cap)
+        res = self.solver.solve(guess, self.ctl, max_iter=cap, stop=stop)
         if not res.converged:
             if not required:
                 return None
@@ -168,6 +171,19 @@ class Pulloff:
         jump_factor x |dz| + jump_floor (nm)."""
         limit = self.cfg.jump_factor * abs(b.z - a.z) + self.cfg.jump_floor
         return self._moved(a, b) > limit or abs(b.adhered - a.adhered) > limit
+
+    def _leaves(self, lo: Row, z: float):
+        """A relaxation's stop (``Relaxation.solve``) for the solve at z from the stable row ``lo``
+        while locating a jump: once its iterate has moved farther from ``lo`` than a jump moves
+        (``_jumped``), it is heading past the fold, and relaxing it to its tolerance there (the
+        jump's whole settling) would only confirm that."""
+        limit = self.cfg.jump_factor * abs(z - lo.z) + self.cfg.jump_floor
+        x0 = lo.state.positions()
+
+        def stop(state) -> str:
+            moved = float(np.abs(state.positions() - x0).max())
+            return f"moved {moved:.3g} nm > {limit:.3g} nm from the stable state: a jump" if moved > limit else ""
+        return stop
 
     def _releases(self, lo: Row, past: Row) -> bool:
         """A pull-branch jump is the jump-off if it leaves at most ``jump_off_adhered_fraction`` of
@@ -229,7 +245,8 @@ class Pulloff:
                 # not converge (the slowing down next to a fold), lies beyond it and is not recorded
                 lo, z_hi = last, new.z
                 while abs(z_hi - lo.z) > self.cfg.locate_tol:
-                    mid = self.solve(0.5 * (lo.z + z_hi), lo.state, branch, required=False)
+                    z_mid = 0.5 * (lo.z + z_hi)
+                    mid = self.solve(z_mid, lo.state, branch, required=False, stop=self._leaves(lo, z_mid))
                     if mid is None or self._jumped(lo, mid):
                         z_hi = 0.5 * (lo.z + z_hi)
                     else:

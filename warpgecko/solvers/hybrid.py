@@ -49,18 +49,22 @@ class RelaxThenNewton:
         """The tolerances of the solver that finishes a solve: Newton's, or the strict relaxation's."""
         return {"newton": self.newton.tolerances, "relaxation": self.strict.tolerances if self.strict else None}
 
-    def solve(self, state, control, max_iter: int | None = None) -> SolveResult:
+    def solve(self, state, control, max_iter: int | None = None, stop=None) -> SolveResult:
+        """``max_iter``: the relaxations' iteration limit; ``stop``: passed to them (``Relaxation.solve``):
+        a relaxation that it stops ends the solve, not converged."""
         t0 = time.perf_counter()
         if self.newton_first:
             first = self.newton.solve(state, control, max_iter=self.newton_first)
             if first.converged:
                 return first
-        pre = self.loose.solve(state, control, max_iter=max_iter)
+        pre = self.loose.solve(state, control, max_iter=max_iter, stop=stop)
+        if stop is not None and not pre.converged and stop(pre.state):
+            return pre
         improved = np.all(np.isfinite(pre.residual)) and pre.history and pre.history[-1] < pre.history[0]
         start = pre.state if pre.converged or improved else state
         res = self.newton.solve(start, control)
         if not res.converged and self.strict is not None:
-            res = self.strict.solve(start, control, max_iter=max_iter)
+            res = self.strict.solve(start, control, max_iter=max_iter, stop=stop)
         if not pre.converged:
             res.message = f"{pre.method} handed over to {res.method} ({pre.message})" + \
                 (f"; {res.message}" if res.message else "")

@@ -238,10 +238,13 @@ class Relaxation:
         return (f"too slow: {head}; explicit relaxation needs ~sqrt(cond(M^-1 K)) iterations per e-fold, large "
                 "for slender, nearly inextensible or mixed-stiffness rods: use Newton")
 
-    def solve(self, state, control, progress=None, max_iter: int | None = None) -> SolveResult:
+    def solve(self, state, control, progress=None, max_iter: int | None = None, stop=None) -> SolveResult:
         """Relax ``state`` (not modified) under ``control``; returns a result with a new state.
         ``progress``: optional callable(iterations, residual) called after each chunk;
-        ``max_iter``: this solve's iteration limit (default: the solver's)."""
+        ``max_iter``: this solve's iteration limit (default: the solver's); ``stop``: optional
+        callable(state) -> str called after each chunk that did not converge: a non-empty reason
+        ends the solve there, not converged, with that reason as its message (a caller that only
+        needs to know where the relaxation is heading)."""
         max_iter = self.max_iter if max_iter is None else positive_int("max_iter", max_iter, _BODY)
         t0 = time.perf_counter()
         sc = self.scene
@@ -292,7 +295,7 @@ class Relaxation:
                 if progress is not None:
                     progress(total, float(res.max()))
                 if not converged:
-                    message = self._gives_up(marks, max_iter)
+                    message = self._gives_up(marks, max_iter) or (stop(self.st) if stop is not None else "")
                     if message:
                         break
                 if converged:
