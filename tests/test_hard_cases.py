@@ -163,3 +163,26 @@ def test_float32_is_refused_where_its_round_off_cannot_reach_the_tolerance():
     st.q.assign(r32.state.rotations())
     ctl = c64.model.control()
     assert c64.scene.residual(*c64.scene.evaluate_forces(st, ctl)).max() <= 2 * tol32
+
+
+def test_a_spatula_softer_by_1e3_cannot_stand_at_the_default_gap_and_says_so():
+    """Issue 12: the spatula with E / 1e3 did not converge. At the default initial gap (10 nm) it
+    has no free equilibrium: the pad's attraction there (~0.4 nN on its 300 nm x 250 nm) bends the
+    soft pad (3 EI / L_p^3 ~ 5e-6 nN/nm) by far more than the gap, so the first solve is a
+    jump-to-contact of the whole spatula, whose landing diverges with masses taken far from the
+    substrate (docs/benchmarks.md). The relaxation reports that, never an equilibrium; the stiff
+    spatula at that gap, and the soft one with the gap beyond its snap distance, stand free."""
+    def first_solve(E, gap):
+        sp = build_spatula(SpatulaParams(n_pad=30, n_shaft=5, E=E, initial_gap=gap), device="cpu")
+        m = sp.model
+        res = Relaxation(sp.scene, tol=TOL).solve(m.state(), sp.scene.control())
+        return res, float(np.abs(res.state.positions() - m.state().positions()).max())
+
+    soft, moved = first_solve(2e-3, 10.0)
+    assert not soft.converged and soft.message and moved > 10.0
+    with pytest.raises(Exception, match="did not converge"):
+        soft.require()
+    for E, gap in ((2.0, 10.0), (2e-3, 200.0)):
+        res, moved = first_solve(E, gap)
+        assert res.converged, res.message
+        assert moved < 0.2 * gap  # the free spatula bends a little towards the substrate

@@ -32,6 +32,36 @@ def test_geometry_matches_the_paper_reading():
     assert x[0, 2] - 0.5 * p.h * np.cos(np.pi / 3) == pytest.approx(p.initial_gap)  # lowest corner above z = 0
 
 
+@pytest.mark.parametrize("n_rows", [2, 3])
+def test_predictor_extrapolates_exactly_along_a_path_of_its_order(n_rows):
+    """Positions and rotations that vary in z as polynomials of the predictor's order (secant from
+    two rows, quadratic from three; rotations about one axis) are predicted exactly; a row whose
+    spacing is less than half the step is dropped (the last state alone remains)."""
+    from warpgecko import so3
+    from warpgecko.gecko.spatula_pulloff import Pulloff, Row
+
+    sp = build_spatula(SpatulaParams(n_pad=30, n_shaft=5), device="cpu")
+    x0, q0 = sp.model.state().positions(), sp.model.state().rotations()
+    rng = np.random.default_rng(3)
+    b, c = rng.normal(size=x0.shape), rng.normal(size=x0.shape) * (n_rows == 3)
+    axis = rng.normal(size=(len(q0), 3))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    angle = lambda z: 0.01 * z + 0.002 * z * z * (n_rows == 3)  # noqa: E731
+
+    def at(z):
+        st = sp.model.state()
+        st.x.assign(x0 + b * z + c * z * z)
+        st.q.assign(so3.quat_mul(so3.quat_from_rotvec(angle(z) * axis), q0))
+        return Row(z, 0.0, "A-C", st, 0.0, 0.0, 0.0, 0, 0.0, "test")
+
+    path = [at(z) for z in (-2.0, 0.0, 2.0)[3 - n_rows:]]
+    pred, exact = Pulloff._predict(path, 4.0), at(4.0).state
+    assert np.abs(pred.positions() - exact.positions()).max() <= 1e-9 * np.abs(exact.positions()).max()
+    dq = so3.rotvec_from_quat(so3.quat_mul(pred.rotations(), so3.quat_conj(exact.rotations())))
+    assert np.abs(dq).max() <= 1e-9
+    assert Pulloff._predict(path, 2.0 + 4.5 * (n_rows - 1)) is path[-1].state  # beyond twice the spacing
+
+
 @pytest.mark.parametrize("kw, match", [
     ({"n_pad": 0}, "n_pad"), ({"alpha_sp_deg": 95.0}, "alpha_sp_deg"), ({"h": -1.0}, "h"),
     ({"L_p": 1200.0}, "L_p"), ({"adhesion": "glue"}, "adhesion"), ({"E": 0.0}, "E"),

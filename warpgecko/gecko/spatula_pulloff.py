@@ -191,26 +191,35 @@ class Pulloff:
         return past.adhered <= self.cfg.jump_off_adhered_fraction * lo.adhered
 
     @staticmethod
-    def _predict(last: Row, prev: Row | None, z: float):
-        """Secant predictor: extrapolate positions and rotations linearly in z."""
-        if prev is None or prev.z == last.z:
+    def _predict(path: list[Row], z: float):
+        """Predictor: Lagrange extrapolation in z of the positions and of the rotations (rotation
+        vectors relative to the last row's) through the branch's last rows ``path`` (up to 3:
+        quadratic; 2: the secant), an older row dropped where the step to z is more than twice its
+        spacing (the close rows of a bisection); with one row left, the last state itself."""
+        last = path[-1]
+        pts = [last]
+        for r in reversed(path[:-1]):
+            if r.z == pts[0].z or 2.0 * abs(pts[0].z - r.z) < abs(z - last.z):
+                break
+            pts.insert(0, r)
+        if len(pts) == 1:
             return last.state
-        s = (z - last.z) / (last.z - prev.z)
-        if abs(s) > 2.0:
-            return last.state
+        zs = [p.z for p in pts]
+        w = [float(np.prod([(z - zj) / (zi - zj) for j, zj in enumerate(zs) if j != i])) for i, zi in enumerate(zs)]
         st = last.state.copy()
-        x1, x0 = last.state.positions(), prev.state.positions()
-        st.x.assign(x1 + s * (x1 - x0))
-        q1, q0 = last.state.rotations(), prev.state.rotations()
-        dq = so3.rotvec_from_quat(so3.quat_mul(q1, so3.quat_conj(q0)))
-        st.q.assign(so3.quat_mul(so3.quat_from_rotvec(s * dq), q1))
+        st.x.assign(sum(wi * p.state.positions() for wi, p in zip(w, pts)))
+        q = last.state.rotations()
+        phi = sum(wi * so3.rotvec_from_quat(so3.quat_mul(p.state.rotations(), so3.quat_conj(q)))
+                  for wi, p in zip(w[:-1], pts[:-1]))
+        st.q.assign(so3.quat_mul(so3.quat_from_rotvec(phi), q))
         return st
 
-    def _start(self, last: Row, prev: Row | None, z: float):
-        """The start of the step to z: the secant prediction, unless the last state itself has the
-        smaller residual there (after a zipping event the extrapolation would push the pad into
-        the substrate)."""
-        guess = self._predict(last, prev, z)
+    def _start(self, path: list[Row], z: float):
+        """The start of the step to z: the prediction (``_predict``), unless the last state itself
+        has the smaller residual there (after a zipping event the extrapolation would push the pad
+        into the substrate)."""
+        last = path[-1]
+        guess = self._predict(path, z)
         if guess is last.state:
             return guess
         self.ctl.set_displacement((0.0, 0.0, z))
@@ -232,14 +241,19 @@ class Pulloff:
         past the jump under the unchanged law whether it is the jump sought; if not, the pair is
         recorded with a "front jump" marker and the walk goes on along ``branch``.
         Returns (rows, index of the last stable row before the jump, or None)."""
-        last, prev = rows[-1], (rows[-2] if len(rows) > 1 and rows[-2].branch == rows[-1].branch else None)
+        path = [rows[-1]]  # the branch's last rows, for the predictor
+        for r in reversed(rows[-3:-1]):
+            if r.branch != path[0].branch:
+                break
+            path.insert(0, r)
+        last = path[-1]
         sgn = np.sign(z_to - last.z)
         jump_at = None
         for _ in range(self.cfg.max_steps):
             if sgn * (z_to - last.z) <= 1e-9 or (stop is not None and stop(last)):
                 break
             z = last.z + sgn * min(dz, abs(z_to - last.z))
-            new = self.solve(z, self._start(last, prev, z), branch)
+            new = self.solve(z, self._start(path, z), branch)
             if jump_at is None and self._jumped(last, new):
                 # locate the jump: lo stays on the branch; a midpoint that jumps, or whose solve does
                 # not converge (the slowing down next to a fold), lies beyond it and is not recorded
@@ -260,7 +274,7 @@ class Pulloff:
                         rows.append(Row(lo.z, lo.P, "front jump", lo.state, lo.adhered, lo.front, lo.min_gap, 0, 0.0,
                                         "jump", lo.attraction))
                         rows.append(past)
-                        prev, last = None, past
+                        path, last = [past], past
                         continue
                 jump_at = len(rows) - 1
                 rows.append(Row(lo.z, lo.P, jump_label, lo.state, lo.adhered, lo.front, lo.min_gap, 0, 0.0, "jump",
@@ -269,10 +283,10 @@ class Pulloff:
                     on_jump()
                 after_row = self.solve(z_hi, new.state, after)  # first equilibrium past the jump
                 rows.append(after_row)
-                branch, last, prev = after, after_row, None
+                branch, last, path = after, after_row, [after_row]
                 continue
             rows.append(new)
-            prev, last = last, new
+            path, last = (path + [new])[-3:], new
         return rows, jump_at
 
     # ------------------------------------------------------------------ the protocol
