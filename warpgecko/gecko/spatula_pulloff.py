@@ -348,16 +348,18 @@ class Pulloff:
         without |P| <= P_tol holds a jump (a further zipping event, not a zero): the search goes on
         from the state past it."""
         cfg = self.cfg
-        a = start
+        a, path = start, [start]  # the search's last rows, for the predictor
         for _ in range(cfg.max_steps):
             step = -cfg.du if a.P > 0 else cfg.du
-            b = self.solve(a.z + step, a.state, "approach")
+            b = self.solve(a.z + step, self._start(path, a.z + step), "approach")
+            path = (path + [b])[-3:]
             if abs(b.P) <= cfg.P_tol:
                 return b
             if np.sign(b.P) != np.sign(a.P):
                 found = self._refine_zero(a, b)
                 if found is not None:
                     return found
+                path = [b]  # past a jump: no extrapolation across it
             a = b
         raise NotConverged(f"state B (P = 0) not found within {cfg.max_steps} steps of {cfg.du} nm")
 
