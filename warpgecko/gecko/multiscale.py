@@ -84,7 +84,10 @@ def spatula_pulloff(params: SpatulaParams, settings: dict, device=None, progress
     t0 = time.perf_counter()
     sp = build_spatula(params, device=device)
     route = route_settings(settings)
-    result = Pulloff(sp, solver_route(sp.scene, **route), config=PulloffConfig(du=settings["du"]),
+    # relaxation alone starts each step from the quadratic prediction (fewer iterations); Newton
+    # first from the secant (from the quadratic one it failed on more steps, docs/benchmarks.md)
+    rows = 3 if route["solver"] == "relax" else 2
+    result = Pulloff(sp, solver_route(sp.scene, **route), config=PulloffConfig(du=settings["du"], predictor_rows=rows),
                      progress=progress).run()
     wall = time.perf_counter() - t0
     out = spatula_summary(result, sp)

@@ -76,11 +76,15 @@ class PulloffConfig:
     locate_max_iter: int = 300_000  # iteration cap of a solve while locating a jump
     max_pull: float = 1000.0  # nm beyond B without release: an error
     push_back: bool = True  # after E, push back through D to B (False: stop at E)
+    predictor_rows: int = 2  # rows of the branch a step's prediction extrapolates through (1-3)
 
     def __post_init__(self):
         for name in ("du", "du_approach", "zip_fraction", "contact_gap", "release_gap", "jump_factor", "jump_floor",
                      "locate_tol", "P_tol", "jump_off_adhered_fraction"):
             positive(name, getattr(self, name))
+        if not (isinstance(self.predictor_rows, int) and self.predictor_rows in (1, 2, 3)):
+            raise ValueError("predictor_rows (rows a step's prediction extrapolates through) must be 1, 2 or 3; "
+                             f"got {self.predictor_rows!r}")
         if not self.u_push < 0:
             raise ValueError(f"u_push (state A displacement, nm) must be < 0; got {self.u_push}")
 
@@ -242,7 +246,7 @@ class Pulloff:
         recorded with a "front jump" marker and the walk goes on along ``branch``.
         Returns (rows, index of the last stable row before the jump, or None)."""
         path = [rows[-1]]  # the branch's last rows, for the predictor
-        for r in reversed(rows[-3:-1]):
+        for r in reversed(rows[-self.cfg.predictor_rows:-1]):
             if r.branch != path[0].branch:
                 break
             path.insert(0, r)
@@ -286,7 +290,7 @@ class Pulloff:
                 branch, last, path = after, after_row, [after_row]
                 continue
             rows.append(new)
-            path, last = (path + [new])[-3:], new
+            path, last = (path + [new])[-self.cfg.predictor_rows:], new
         return rows, jump_at
 
     # ------------------------------------------------------------------ the protocol
@@ -352,7 +356,7 @@ class Pulloff:
         for _ in range(cfg.max_steps):
             step = -cfg.du if a.P > 0 else cfg.du
             b = self.solve(a.z + step, self._start(path, a.z + step), "approach")
-            path = (path + [b])[-3:]
+            path = (path + [b])[-self.cfg.predictor_rows:]
             if abs(b.P) <= cfg.P_tol:
                 return b
             if np.sign(b.P) != np.sign(a.P):
