@@ -177,7 +177,7 @@ def test_attraction_is_a_per_copy_activation_of_the_control():
     st = near(batch)
     f = batch.evaluate_forces(st, ctl)[0].numpy().copy()
     K = stiffness(batch, st, True, ctl).toarray()
-    n, dofs = batch.model.n_nodes // 2, batch.model.n_dofs // 2
+    n = batch.model.n_nodes // 2
     one = build_spatula(params, device="cpu").scene
     s1 = near(one)
     for c, value in enumerate((1.0, 0.0)):

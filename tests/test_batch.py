@@ -91,3 +91,28 @@ def test_run_batch_refuses_bad_settings_before_any_work():
         run_batch([COARSE], accuracy="rough")
     with pytest.raises(ValueError, match="SpatulaParams"):
         run_batch([])
+
+
+@pytest.mark.parametrize("route", [False, True])
+def test_a_per_copy_stop_ends_only_its_copy(route):
+    """``stop(state)`` gives one reason per copy: the copy it stops ends unconverged with that
+    reason (through the route without Newton), the others converge bit-identically to the solve
+    without a stop."""
+    def solver_of(sc):
+        return solver_route(sc, newton_first=0) if route else Relaxation(sc, tol=1e-7, max_recoveries=1)
+
+    free, sp = _solve(VARIANTS[:3], solver_of, z=-2.0)
+    x0 = sp.scene.state().positions()
+    sl = sp.model.copy_slices("node")[1]
+
+    def stop(state):
+        moved = float(np.abs(state.positions()[sl] - x0[sl]).max())
+        return ["", "copy 1 moved" if moved > 1e-3 else "", ""]
+
+    st, ctl = sp.scene.state(), sp.scene.control()
+    ctl.set_displacement((0.0, 0.0, -2.0))
+    res = solver_of(sp.scene).solve(st, ctl, stop=stop)
+    assert list(res.copy_converged) == [True, False, True] and res.copy_reason[1] == "copy 1 moved"
+    assert res.copy_iterations[1] < free.copy_iterations[1]
+    for c in (0, 2):
+        assert all(np.array_equal(a, b) for a, b in zip(_copy(res, sp, c), _copy(free, sp, c)))

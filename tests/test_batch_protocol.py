@@ -5,7 +5,6 @@ Slow (a batch of 4 and 2 single runs: about 15 min on 2 busy cores), so it runs 
 WARPGECKO_SLOW_TESTS=1; tests/test_batch.py checks the per-copy solvers themselves in seconds."""
 import os
 
-import numpy as np
 import pytest
 
 from warpgecko.gecko.spatula import SpatulaParams

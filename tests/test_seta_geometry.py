@@ -71,7 +71,7 @@ def test_branching_points_lie_on_the_construction():
 
 
 def test_parent_chains_reach_the_top(seta):
-    net, X = seta.network, seta.network.arrays()
+    X = seta.network.arrays()
     ei, ej = X["edge_i"], X["edge_j"]
     top = seta.top_nodes[0]
     for k in np.flatnonzero(seta.branch_tip >= 0):
@@ -92,7 +92,7 @@ def test_parent_chains_reach_the_top(seta):
 
 
 def test_heights_and_radii_table1(seta):
-    p, r = seta.params, seta.report
+    r = seta.report
     eta, g = 2.417, 40**0.25
     np.testing.assert_allclose(r["H_nm"], [49140.0, eta**3 * 670, eta**2 * 670, eta * 670, 670.0], rtol=1e-14)
     np.testing.assert_allclose(r["R_nm"], [g**4 * 50, g**3 * 50, g**2 * 50, g * 50, 50.0], rtol=1e-14)

@@ -27,7 +27,7 @@ from .seta import SetaParams
 from .seta_pulloff import SetaConfig, SetaPulloff, SetaResult, SetaScene, build_seta_scene
 from .seta_pulloff import summary as seta_summary
 from .spatula import Spatula, SpatulaParams, build_spatula
-from .spatula_pulloff import Pulloff, PulloffConfig, PulloffResult, newton_check
+from .spatula_pulloff import Pulloff, PulloffResult, config_for, newton_check
 from .spatula_pulloff import summary as spatula_summary
 from .tip_law import TipLaw, release_bound
 
@@ -84,7 +84,7 @@ def spatula_pulloff(params: SpatulaParams, settings: dict, device=None, progress
     t0 = time.perf_counter()
     sp = build_spatula(params, device=device)
     route = route_settings(settings)
-    result = Pulloff(sp, solver_route(sp.scene, **route), config=PulloffConfig(du=settings["du"]),
+    result = Pulloff(sp, solver_route(sp.scene, **route), config=config_for(settings["du"], route["solver"]),
                      progress=progress).run()
     wall = time.perf_counter() - t0
     out = spatula_summary(result, sp)

@@ -24,7 +24,7 @@ from ..solvers.route import route_settings, solver_route
 from ..validation import positive, positive_int
 from .presets import SPATULA, spatula_preset
 from .spatula import SpatulaParams, build_spatula
-from .spatula_pulloff import COPY_FAILURES, CopyProtocol, PulloffConfig, drive, summary
+from .spatula_pulloff import COPY_FAILURES, CopyProtocol, config_for, drive, summary
 from .tip_law import TipLaw
 
 
@@ -58,8 +58,9 @@ def run_batch(params: list[SpatulaParams], accuracy: str = "fast", device=None, 
         raise ValueError("params must be a non-empty list of SpatulaParams")
     copies = [p.with_(n_pad=settings["n_pad"], n_shaft=settings["n_shaft"]) for p in params]
     sp = build_spatula(copies, device=device)
-    solver = solver_route(sp.scene, **route_settings(settings))
-    cfg = PulloffConfig(du=settings["du"])
+    route = route_settings(settings)
+    solver = solver_route(sp.scene, **route)
+    cfg = config_for(settings["du"], route["solver"])
     protocols = [CopyProtocol(cfg, p, h0) for p, h0 in zip(copies, sp.clamp_heights0)]
     B = len(copies)
     bar = Progress("spatula batch", {"rounds": sum(protocols[0]._plan(0.0).values())}, enabled=progress,

@@ -20,6 +20,8 @@ the clamp pulls the spatula away from the substrate. Phases:
 A jump is a dynamic event: detected when a step moves some node by more than
 ``jump_factor`` |du| + ``jump_floor`` (a continuous branch moves with the clamp), located by
 bisection to ``locate_tol`` and recorded as a marked pair of rows, never as a path of equilibria.
+A bisection midpoint whose relaxation has moved that far from the last stable state is stopped
+there and counted past the fold (its settling on the far branch would only confirm the jump).
 On the pull branch a jump is the jump-off only if, under the full law, it leaves at most
 ``jump_off_adhered_fraction`` of the adhered length; a smaller loss is the peel front advancing by a
 jump of about one element (a mesh coarser than the ~1 nm the front needs), recorded as a
@@ -77,11 +79,15 @@ class PulloffConfig:
     locate_max_iter: int = 300_000  # iteration cap of a solve while locating a jump
     max_pull: float = 1000.0  # nm beyond B without release: an error
     push_back: bool = True  # after E, push back through D to B (False: stop at E)
+    predictor_rows: int = 2  # rows of the branch a step's prediction extrapolates through (1-3)
 
     def __post_init__(self):
         for name in ("du", "du_approach", "zip_fraction", "contact_gap", "release_gap", "jump_factor", "jump_floor",
                      "locate_tol", "P_tol", "jump_off_adhered_fraction"):
             positive(name, getattr(self, name))
+        if not (isinstance(self.predictor_rows, int) and self.predictor_rows in (1, 2, 3)):
+            raise ValueError("predictor_rows (rows a step's prediction extrapolates through) must be 1, 2 or 3; "
+                             f"got {self.predictor_rows!r}")
         if not self.u_push < 0:
             raise ValueError(f"u_push (state A displacement, nm) must be < 0; got {self.u_push}")
 
@@ -98,6 +104,13 @@ class PulloffResult:
         return row.z - self.z_B
 
 
+def config_for(du: float, solver: str) -> PulloffConfig:
+    """The protocol's settings for a route (``solver_route``'s ``solver``) and step ``du`` (nm):
+    relaxation alone starts each step from the quadratic prediction (fewer iterations), the Newton
+    route from the secant (from the quadratic one Newton failed on more steps, docs/benchmarks.md)."""
+    return PulloffConfig(du=du, predictor_rows=3 if solver == "relax" else 2)
+
+
 #: what ends one copy's run with its reason (in a batch the others go on); anything else is a bug
 COPY_FAILURES = (NotConverged, ValueError, ArithmeticError, np.linalg.LinAlgError)
 
@@ -107,13 +120,16 @@ class Request:
     """What a copy's protocol asks for: the equilibrium at clamp displacement ``z`` (nm) from the
     first of ``guesses`` or, where there are two, from the one with the smaller residual at z;
     ``required``: a solve that fails ends the copy's run (else the protocol gets None: locating
-    a jump); ``attraction``: the factor on the law's attraction (``ATTRACTION``)."""
+    a jump); ``attraction``: the factor on the law's attraction (``ATTRACTION``); ``stop``: None or
+    callable(the copy's positions, nm) -> reason, asked by a relaxation after each unconverged
+    chunk: a non-empty reason ends the copy's solve there, not converged (``Relaxation.solve``)."""
 
     z: float
     guesses: tuple
     branch: str
     required: bool
     attraction: float
+    stop: object = None
 
 
 class CopyProtocol:
@@ -130,12 +146,13 @@ class CopyProtocol:
         self._phase_z = {}  # clamp displacement of the first solve of each phase of the bar, nm
 
     # ------------------------------------------------------------------ one equilibrium
-    def solve(self, z: float, guess, branch: str, required: bool = True, alternative=None):
+    def solve(self, z: float, guess, branch: str, required: bool = True, alternative=None, stop=None):
         """(generator) The equilibrium at clamp displacement z from ``guess`` (or ``alternative``,
         where its residual at z is smaller): a Row, or None where ``required`` is False and the
-        solve did not converge."""
+        solve did not converge. ``stop``: callable(copy's positions, nm) -> reason, asked by a
+        relaxation after each unconverged chunk (``Request.stop``)."""
         guesses = (guess,) if alternative is None else (guess, alternative)
-        row = yield Request(float(z), guesses, branch, required, self.attraction)
+        row = yield Request(float(z), guesses, branch, required, self.attraction, stop)
         if row is not None and self._bar is not None:
             self._tick(branch, z, f"{branch} z={z:8.2f} nm P={row.P:7.3f} nN it={row.iterations}")
         return row
@@ -176,32 +193,54 @@ class CopyProtocol:
         limit = self.cfg.jump_factor * abs(b.z - a.z) + self.cfg.jump_floor
         return self._moved(a, b) > limit or abs(b.adhered - a.adhered) > limit
 
+    def _leaves(self, lo: Row, z: float):
+        """A relaxation's stop (``Relaxation.solve``) for the solve at z from the stable row ``lo``
+        while locating a jump: once its iterate has moved farther from ``lo`` than a jump moves
+        (``_jumped``), it is heading past the fold, and relaxing it to its tolerance there (the
+        jump's whole settling) would only confirm that."""
+        limit = self.cfg.jump_factor * abs(z - lo.z) + self.cfg.jump_floor
+        x0 = lo.state.positions()
+
+        def stop(x) -> str:
+            moved = float(np.abs(x - x0).max())
+            return f"moved {moved:.3g} nm > {limit:.3g} nm from the stable state: a jump" if moved > limit else ""
+        return stop
+
     def _releases(self, lo: Row, past: Row) -> bool:
         """A pull-branch jump is the jump-off if it leaves at most ``jump_off_adhered_fraction`` of
         the adhered length (under the full law)."""
         return past.adhered <= self.cfg.jump_off_adhered_fraction * lo.adhered
 
     @staticmethod
-    def _predict(last: Row, prev: Row | None, z: float):
-        """Secant predictor: extrapolate positions and rotations linearly in z."""
-        if prev is None or prev.z == last.z:
+    def _predict(path: list[Row], z: float):
+        """Predictor: Lagrange extrapolation in z of the positions and of the rotations (rotation
+        vectors relative to the last row's) through the branch's last rows ``path`` (up to 3:
+        quadratic; 2: the secant), an older row dropped where the step to z is more than twice its
+        spacing (the close rows of a bisection); with one row left, the last state itself."""
+        last = path[-1]
+        pts = [last]
+        for r in reversed(path[:-1]):
+            if r.z == pts[0].z or 2.0 * abs(pts[0].z - r.z) < abs(z - last.z):
+                break
+            pts.insert(0, r)
+        if len(pts) == 1:
             return last.state
-        s = (z - last.z) / (last.z - prev.z)
-        if abs(s) > 2.0:
-            return last.state
+        zs = [p.z for p in pts]
+        w = [float(np.prod([(z - zj) / (zi - zj) for j, zj in enumerate(zs) if j != i])) for i, zi in enumerate(zs)]
         st = last.state.copy()
-        x1, x0 = last.state.positions(), prev.state.positions()
-        st.x.assign(x1 + s * (x1 - x0))
-        q1, q0 = last.state.rotations(), prev.state.rotations()
-        dq = so3.rotvec_from_quat(so3.quat_mul(q1, so3.quat_conj(q0)))
-        st.q.assign(so3.quat_mul(so3.quat_from_rotvec(s * dq), q1))
+        st.x.assign(sum(wi * p.state.positions() for wi, p in zip(w, pts)))
+        q = last.state.rotations()
+        phi = sum(wi * so3.rotvec_from_quat(so3.quat_mul(p.state.rotations(), so3.quat_conj(q)))
+                  for wi, p in zip(w[:-1], pts[:-1]))
+        st.q.assign(so3.quat_mul(so3.quat_from_rotvec(phi), q))
         return st
 
-    def _step(self, last: Row, prev: Row | None, z: float, branch: str):
-        """(generator) The step to z: from the secant prediction, unless the last state itself has
-        the smaller residual there (after a zipping event the extrapolation would push the pad
-        into the substrate)."""
-        guess = self._predict(last, prev, z)
+    def _step(self, path: list[Row], z: float, branch: str):
+        """(generator) The step to z: from the prediction (``_predict``), unless the last state
+        itself has the smaller residual there (after a zipping event the extrapolation would push
+        the pad into the substrate)."""
+        last = path[-1]
+        guess = self._predict(path, z)
         return (yield from self.solve(z, guess, branch, alternative=None if guess is last.state else last.state))
 
     # ------------------------------------------------------------------ a branch with jumps
@@ -214,20 +253,26 @@ class CopyProtocol:
         equilibrium past the jump under the unchanged law whether it is the jump sought; if not, the
         pair is recorded with a "front jump" marker and the walk goes on along ``branch``.
         Returns (rows, index of the last stable row before the jump, or None)."""
-        last, prev = rows[-1], (rows[-2] if len(rows) > 1 and rows[-2].branch == rows[-1].branch else None)
+        path = [rows[-1]]  # the branch's last rows, for the predictor
+        for r in reversed(rows[-self.cfg.predictor_rows:-1]):
+            if r.branch != path[0].branch:
+                break
+            path.insert(0, r)
+        last = path[-1]
         sgn = np.sign(z_to - last.z)
         jump_at = None
         for _ in range(self.cfg.max_steps):
             if sgn * (z_to - last.z) <= 1e-9 or (stop is not None and stop(last)):
                 break
             z = last.z + sgn * min(dz, abs(z_to - last.z))
-            new = yield from self._step(last, prev, z, branch)
+            new = yield from self._step(path, z, branch)
             if jump_at is None and self._jumped(last, new):
                 # locate the jump: lo stays on the branch; a midpoint that jumps, or whose solve does
                 # not converge (the slowing down next to a fold), lies beyond it and is not recorded
                 lo, z_hi = last, new.z
                 while abs(z_hi - lo.z) > self.cfg.locate_tol:
-                    mid = yield from self.solve(0.5 * (lo.z + z_hi), lo.state, branch, required=False)
+                    z_mid = 0.5 * (lo.z + z_hi)
+                    mid = yield from self.solve(z_mid, lo.state, branch, required=False, stop=self._leaves(lo, z_mid))
                     if mid is None or self._jumped(lo, mid):
                         z_hi = 0.5 * (lo.z + z_hi)
                     else:
@@ -241,7 +286,7 @@ class CopyProtocol:
                         rows.append(Row(lo.z, lo.P, "front jump", lo.state, lo.adhered, lo.front, lo.min_gap, 0, 0.0,
                                         "jump", lo.attraction))
                         rows.append(past)
-                        prev, last = None, past
+                        path, last = [past], past
                         continue
                 jump_at = len(rows) - 1
                 rows.append(Row(lo.z, lo.P, jump_label, lo.state, lo.adhered, lo.front, lo.min_gap, 0, 0.0, "jump",
@@ -250,10 +295,10 @@ class CopyProtocol:
                     on_jump()
                 after_row = yield from self.solve(z_hi, new.state, after)  # first equilibrium past the jump
                 rows.append(after_row)
-                branch, last, prev = after, after_row, None
+                branch, last, path = after, after_row, [after_row]
                 continue
             rows.append(new)
-            prev, last = last, new
+            path, last = (path + [new])[-self.cfg.predictor_rows:], new
         return rows, jump_at
 
     # ------------------------------------------------------------------ the protocol
@@ -313,16 +358,18 @@ class CopyProtocol:
         below 1e-4 nm without |P| <= P_tol holds a jump (a further zipping event, not a zero): the
         search goes on from the state past it."""
         cfg = self.cfg
-        a = start
+        a, path = start, [start]  # the search's last rows, for the predictor
         for _ in range(cfg.max_steps):
             step = -cfg.du if a.P > 0 else cfg.du
-            b = yield from self.solve(a.z + step, a.state, "approach")
+            b = yield from self._step(path, a.z + step, "approach")
+            path = (path + [b])[-self.cfg.predictor_rows:]
             if abs(b.P) <= cfg.P_tol:
                 return b
             if np.sign(b.P) != np.sign(a.P):
                 found = yield from self._refine_zero(a, b)
                 if found is not None:
                     return found
+                path = [b]  # past a jump: no extrapolation across it
             a = b
         raise NotConverged(f"state B (P = 0) not found within {cfg.max_steps} steps of {cfg.du} nm")
 
@@ -501,7 +548,13 @@ def solve_requests(spatula, solver, req: list, work, ctl, cfg: PulloffConfig, ba
         second = _residuals(spatula.scene, alt, ctl)
         batch.assemble([req[c].guesses[1] if c in two and second[c] < first[c] else None for c in range(B)], work)
     limit = np.array([0 if r is None or r.required else cfg.locate_max_iter for r in req], dtype=np.int64)
-    res = solver.solve(work, ctl, max_iter=limit if limit.any() else None, copies=asking)
+    stops = [c for c in np.flatnonzero(asking) if req[c].stop is not None]
+
+    def stop(state) -> list[str]:
+        x = state.positions()
+        return [req[c].stop(x[batch.nodes[c]]) if c in stops else "" for c in range(B)]
+    res = solver.solve(work, ctl, max_iter=limit if limit.any() else None, copies=asking,
+                       stop=stop if stops else None)
     ok = res.copy_converged
     measured = measure_copies(spatula, res.state, ctl, cfg)
     states = batch.split(res.state, [c for c in np.flatnonzero(asking) if ok[c]])

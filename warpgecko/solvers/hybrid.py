@@ -49,11 +49,13 @@ class RelaxThenNewton:
         """The tolerances of the solver that finishes a solve: Newton's, or the strict relaxation's."""
         return {"newton": self.newton.tolerances, "relaxation": self.strict.tolerances if self.strict else None}
 
-    def solve(self, state, control, max_iter: int | None = None, copies=None) -> SolveResult:
+    def solve(self, state, control, max_iter: int | None = None, copies=None, stop=None) -> SolveResult:
         """The route for the copies ``copies`` (a boolean mask; default all), each on its own: a
         copy that Newton first converges is done; the others relax and go on to Newton, and the
         strict relaxation takes the copies Newton fails on. ``copy_method`` says per copy which
-        solvers ran."""
+        solvers ran. ``max_iter``: the relaxations' iteration limit; ``stop``: passed to them
+        (``Relaxation.solve``): a copy whose loose relaxation it stops ends its solve there, not
+        converged, without Newton."""
         t0 = time.perf_counter()
         sc, m = self.scene, self.scene.model
         B = m.n_copies
@@ -67,20 +69,30 @@ class RelaxThenNewton:
             left &= ~first.copy_converged
         method = ["newton" if todo[c] and not left[c] else "" for c in range(B)]
         spent = np.zeros(B, dtype=np.int64)  # the loose relaxation's iterations
+        pre = None  # the loose relaxation's result
         if left.any():
             st0 = state.copy()
             sc.apply_constraints(st0, control)
             res0 = sc.residual(*sc.evaluate_forces(st0, control))
-            pre = self.loose.solve(state, control, max_iter=max_iter, copies=left)
+            pre = self.loose.solve(state, control, max_iter=max_iter, copies=left, stop=stop)
+            stopped = left & ~pre.copy_converged
+            if stop is not None and stopped.any():
+                stopped &= np.array([bool(why) for why in stop(pre.state)])
+            else:
+                stopped[:] = False
+            go = left & ~stopped
             improved = np.isfinite(pre.residual) & (pre.residual < res0)
             start = state.copy()
-            start.assign_copies(pre.state, m, left & (pre.copy_converged | improved))
-            res = self.newton.solve(start, control, copies=left)
-            stages.append((res, left.copy()))
-            fail = left & ~res.copy_converged
-            if fail.any() and self.strict is not None:
-                stages.append((self.strict.solve(start, control, max_iter=max_iter, copies=fail), fail))
-            spent = np.where(left, pre.copy_iterations, 0)
+            start.assign_copies(pre.state, m, go & (pre.copy_converged | improved))
+            if stopped.any():
+                stages.append((pre, stopped))
+            if go.any():
+                res = self.newton.solve(start, control, copies=go)
+                stages.append((res, go.copy()))
+                fail = go & ~res.copy_converged
+                if fail.any() and self.strict is not None:
+                    stages.append((self.strict.solve(start, control, max_iter=max_iter, copies=fail, stop=stop), fail))
+            spent = np.where(go, pre.copy_iterations, 0)
         # every copy's state, measures, iterations and reason from the last stage that solved it
         last = np.full(B, -1)
         for k, (_, ran) in enumerate(stages):
@@ -98,7 +110,9 @@ class RelaxThenNewton:
             converged |= mine & r.copy_converged
             for c in np.flatnonzero(mine):
                 reason[c] = r.copy_reason[c]
-                if k > 0 or not self.newton_first:
+                if r is pre:
+                    method[c] = pre.method
+                elif k > 0 or not self.newton_first:
                     method[c] = f"{pre.method}+{r.method}"
                     if not pre.copy_converged[c]:
                         reason[c] = f"{pre.method} handed over to {r.method} ({pre.copy_reason[c]})" + \

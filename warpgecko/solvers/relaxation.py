@@ -279,12 +279,15 @@ class Relaxation:
                              f">= {_BODY} or 0 (the solver's limit); got {max_iter!r}")
         return np.where(a == 0, self.max_iter, a).astype(np.int64)
 
-    def solve(self, state, control, progress=None, max_iter=None, copies=None) -> SolveResult:
+    def solve(self, state, control, progress=None, max_iter=None, copies=None, stop=None) -> SolveResult:
         """Relax ``state`` (not modified) under ``control``; returns a result with a new state.
         ``progress``: optional callable(iterations, residual) called after each chunk;
         ``max_iter``: this solve's iteration limit, one for all copies or one per copy (0: the
         solver's own; default: the solver's for all); ``copies``: a
-        boolean mask of the copies to solve (default all; the others are held where they are).
+        boolean mask of the copies to solve (default all; the others are held where they are);
+        ``stop``: optional callable(state) -> one reason per copy, asked after each chunk in which
+        some copy did not converge: a copy's non-empty reason ends its solve there, not converged,
+        with that reason (a caller that only needs to know where a relaxation is heading).
 
         Every copy is solved on its own: a converged copy stops moving, and one that fails (the
         iteration limit, no progress, non-finite forces after ``max_recoveries`` restarts with
@@ -360,9 +363,10 @@ class Relaxation:
             backup.assign_copies(self.st, m, good)
             if progress is not None:
                 progress(int(total[todo].max()), float(res[good].max()))
+            asked = stop(self.st) if stop is not None and (good & active).any() else None
             for c in np.flatnonzero(good & active):
                 marks[c].append((int(total[c]), float(p[c])))
-                reason[c] = self._gives_up(marks[c], int(max_iter[c]))
+                reason[c] = self._gives_up(marks[c], int(max_iter[c])) or (asked[c] if asked is not None else "")
                 if reason[c]:
                     active[c] = False
             full = good & active & ~stopped
