@@ -5,7 +5,8 @@ maximum and the jump-off C to the released state E, push back through the jump-t
 Writes DIR/spatula_pulloff.json (the paper's numbers, the fitted tip law for the seta, settings,
 versions, wall time), DIR/spatula_pulloff.csv (one row per equilibrium or jump marker, column
 'kind'), and DIR/spatula_pulloff.png (P(u) with A-E beside the deformed spatula at A-E, to scale);
-with --record, a Rerun replay (P against u per branch, the centreline coloured by the traction).
+with --record, a Rerun replay (P against u per branch, the centreline coloured by the traction); with
+--continuation, DIR/spatula_continuation.{json,csv,png} (the S-shaped path through both folds).
 Exit codes: 0 done, 1 a solver failed, 2 a bad argument, 130/143 interrupted (nothing written).
 
     python scenarios/spatula_pulloff.py --out out/spatula
@@ -51,6 +52,10 @@ def parser():
     ap.add_argument("--newton-first", type=cli.positive(int, "--newton-first", zero_ok=True),
                     help="--solver newton: Newton iterations tried before the relaxation of each step (0: none). "
                          "Default: the preset's (25)")
+    ap.add_argument("--continuation", action="store_true",
+                    help="also trace the S-shaped equilibrium path from C through the unstable branch to D by "
+                         "arc-length continuation (folds to 1e-3 nm, energy barriers, hysteresis): writes "
+                         "DIR/spatula_continuation.{json,csv,png} (off by default)")
     ap.add_argument("--newton-check", action="store_true",
                     help="recompute every stable equilibrium with Newton and report the largest difference in P "
                          "(off by default)")
@@ -88,7 +93,7 @@ def main(argv=None) -> int:
         ap.error(f"--device: {err}")
     with staged_output(args.out, "scenarios/spatula_pulloff.py") as tmp:
         run = spatula_pulloff(params, settings, device=device, progress=not args.quiet,
-                              check_with_newton=args.newton_check)
+                              check_with_newton=args.newton_check, continuation=args.continuation)
         write_spatula(run, tmp, record=tmp.file(args.record) if args.record else None)
     print("\n".join(spatula_report(run.summary)) + f"   -> {args.out}")
     return 0

@@ -45,12 +45,12 @@ def test_bad_parameters_are_named(kw, match):
 @pytest.fixture(scope="module")
 def coarse_run(tmp_path_factory):
     """The scenario on a coarse mesh (100 + 10 elements, 3 nm at the pad, 5 nm steps), with the
-    Newton check. Coarser pads (7.5 nm elements at 40 + 8) peel by element-sized front jumps whose
+    Newton check and the continuation through the folds. Coarser pads (7.5 nm elements at 40 + 8) peel by element-sized front jumps whose
     sequence depends on round-off (the protocol records them as "front jump"; docs/model.md)."""
     out = tmp_path_factory.mktemp("spatula")
     rrd = out / "spatula.rrd"
     cmd = [sys.executable, str(SCENARIO), "--out", str(out), "--device", "cpu", "--n-pad", "100", "--n-shaft", "10",
-           "--du", "5", "--solver", "relax", "--quiet", "--newton-check", "--record", str(rrd)]
+           "--du", "5", "--solver", "relax", "--quiet", "--newton-check", "--continuation", "--record", str(rrd)]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
     assert res.returncode == 0, res.stderr[-3000:]
     return out, rrd, json.loads((out / "spatula_pulloff.json").read_text())
@@ -115,3 +115,55 @@ def test_csv_and_json_define_P_max_alike(coarse_run):
     assert all(r["kind"] == "jump" for r in rows if r["branch"] in ("jump-off", "jump-to-contact"))
     pull = [float(r["P_nN"]) for r in rows if r["branch"] == "A-C"]
     assert max(pull) == pytest.approx(s["P_max_nN"], rel=1e-12) and "'A-C'" in s["P_max_definition"]
+
+
+# ---------------------------------------------------------------------- the continuation (coarse_run)
+def _path(coarse_run):
+    out, _, s = coarse_run
+    c = json.loads((out / "spatula_continuation.json").read_text())
+    rows = list(csv.DictReader(open(out / "spatula_continuation.csv")))
+    cols = {k: np.array([float(r[k]) if k != "stable" else r[k] == "True" for r in rows]) for k in rows[0]}
+    return s, c, cols
+
+
+def test_continuation_locates_C_and_D_where_the_protocol_bisects_them(coarse_run):
+    s, c, _ = _path(coarse_run)
+    assert c["u_C_nm"] == pytest.approx(s["states"]["C"]["u_nm"], abs=0.05)  # the relaxation's bisection: 0.05 nm
+    assert c["u_D_nm"] == pytest.approx(s["states"]["D"]["u_nm"], abs=0.05)
+    assert c["fold_C"]["bracket_u_nm"] <= 1e-3 and c["fold_D"]["bracket_u_nm"] <= 1e-3
+    assert c["folds"][0]["kind"] == "max" and c["folds"][-1]["kind"] == "min"
+
+
+def test_unstable_branch_is_continuous_and_joins_both_folds(coarse_run, tmp_path):
+    out, _, s = coarse_run
+    _, c, cols = _path(coarse_run)
+    seg, last = cols["segment"], cols["segment"].max()
+    assert cols["u_nm"][0] == pytest.approx(s["states"]["C"]["u_nm"], abs=1e-9)  # starts at the protocol's C
+    assert cols["stable"][seg == 0].all() and cols["stable"][seg == last].all()
+    # between the folds C and D: unstable pieces (one negative eigenvalue), at most short stable ones
+    # (the pad's front jumps of one element next to C); the long piece ending at D is unstable
+    inner = (seg > 0) & (seg < last)
+    assert (~cols["stable"][inner]).sum() > 0.5 * inner.sum() and not cols["stable"][seg == last - 1].any()
+    assert cols["u_nm"][seg == last - 1].min() == pytest.approx(c["u_D_nm"], abs=1e-3)
+    # no step of the path comes near the jump it replaces (P_C down to the released branch)
+    rel = seg == last
+    order = np.argsort(cols["u_nm"][rel])
+    P_rel_C = np.interp(c["u_C_nm"], cols["u_nm"][rel][order], cols["P_nN"][rel][order])
+    assert np.abs(np.diff(cols["P_nN"])).max() < 0.1 * (c["P_C_nN"] - P_rel_C)
+    # past D the path runs on the protocol's push-back branch E-D
+    rows = list(csv.DictReader(open(out / "spatula_pulloff.csv")))
+    push = np.array([(float(r["u_nm"]), float(r["P_nN"])) for r in rows if r["branch"] == "E-D"])
+    ur, Pr = cols["u_nm"][rel][order], cols["P_nN"][rel][order]
+    inside = (push[:, 0] > ur[0]) & (push[:, 0] < ur[-1])
+    assert inside.sum() >= 10
+    assert np.abs(np.interp(push[inside, 0], ur, Pr) - push[inside, 1]).max() < 1e-3 * s["P_max_nN"]
+    assert (out / "spatula_continuation.png").stat().st_size > 20_000
+
+
+def test_hysteresis_is_the_clamp_work_over_the_protocols_cycle(coarse_run):
+    _, c, cols = _path(coarse_run)
+    # the continuation's loop (its released branch and folds) against the trapezoid on the protocol's
+    # recorded pull and push-back rows between its D and C (5 nm steps, jumps bisected to 0.05 nm)
+    assert c["hysteresis_aJ"] > 0
+    assert c["hysteresis_aJ"] == pytest.approx(c["protocol_cycle_work_aJ"], rel=2e-3)
+    assert c["max_jump_off_barrier_aJ"] > 0 and c["max_jump_to_contact_barrier_aJ"] > 0

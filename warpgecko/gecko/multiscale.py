@@ -27,6 +27,7 @@ from .seta import SetaParams
 from .seta_pulloff import SetaConfig, SetaPulloff, SetaResult, SetaScene, build_seta_scene
 from .seta_pulloff import summary as seta_summary
 from .spatula import Spatula, SpatulaParams, build_spatula
+from .spatula_continuation import SpatulaPath, spatula_path
 from .spatula_pulloff import Pulloff, PulloffConfig, PulloffResult, newton_check
 from .spatula_pulloff import summary as spatula_summary
 from .tip_law import TipLaw, release_bound
@@ -46,12 +47,14 @@ SETA_KINDS = {"equilibrium": "the step's equilibrium, a point of the pull-off cu
 @dataclass
 class SpatulaRun:
     """A finished spatula pull-off: the scene, the protocol's result, the law fitted to it and the
-    summary (``spatula_pulloff.summary`` plus the settings, the tip law and the paper's values)."""
+    summary (``spatula_pulloff.summary`` plus the settings, the tip law and the paper's values), and
+    the continuation's path where asked for."""
 
     spatula: Spatula
     result: PulloffResult
     law: TipLaw
     summary: dict
+    path: SpatulaPath | None = None  # the S-shaped path by continuation, if asked for
 
 
 @dataclass
@@ -75,12 +78,14 @@ class SetaRun:
 
 
 def spatula_pulloff(params: SpatulaParams, settings: dict, device=None, progress: bool = True,
-                    check_with_newton: bool = False) -> SpatulaRun:
+                    check_with_newton: bool = False, continuation: bool = False) -> SpatulaRun:
     """The spatula pull-off (``spatula_pulloff.Pulloff``) with the route and step (``du``, nm) of
     ``settings`` (a preset, ``presets.spatula_preset``, possibly with changes), and the tip law fitted
     to its curve. ``check_with_newton``: recompute every stable equilibrium with Newton (the
     paper's tangent for the paper's adhesion) and add the largest difference in P to the summary.
-    Raises NotConverged where the protocol cannot go on."""
+    ``continuation``: also trace the S-shaped path from C through the unstable branch to D
+    (``spatula_continuation``, arc-length steps of ``du``) into ``run.path`` and the summary's
+    "continuation". Raises NotConverged where the protocol cannot go on."""
     t0 = time.perf_counter()
     sp = build_spatula(params, device=device)
     route = route_settings(settings)
@@ -109,7 +114,11 @@ def spatula_pulloff(params: SpatulaParams, settings: dict, device=None, progress
             "tangent": "effects (the paper's for --adhesion paper)",
             "order_of_convergence_median": float(np.median(rates)) if rates.size else None,
             "solves_showing_an_order": int(rates.size)}
-    return SpatulaRun(sp, result, law, out)
+    path = None
+    if continuation:
+        path = spatula_path(sp, result, ds=settings["du"], progress=progress)
+        out["continuation"] = dict(path.summary(), **path.compare(result), protocol_wall_s=wall)
+    return SpatulaRun(sp, result, law, out, path)
 
 
 def seta_params(H_sp: float, soft: bool = False, **kw) -> SetaParams:

@@ -31,14 +31,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..progress import Progress
 from ..protocol import displacement_setter
 from ..solvers.continuation import Continuation, ContinuationResult
 from ..solvers.result import NotConverged
 from .spatula_pulloff import Pulloff, PulloffResult
 
-#: the columns of the path, per point
-COLUMNS = ("u_nm", "P_nN", "s_nm", "du_ds", "segment", "unstable_modes", "stable", "det_sign", "adhered_nm",
-           "min_gap_nm", "iterations", "work_aJ")
+#: the columns of the path, per point, and what each holds (written beside the CSV into the JSON)
+PATH_COLUMN_UNITS = {
+    "u_nm": "clamp displacement from state B, nm", "P_nN": "clamp reaction along +z, nN",
+    "s_nm": "arc length of the path from C (RMS displacement of the free DOFs and u), nm",
+    "du_ds": "the unit tangent's u component (changes sign at a fold)",
+    "segment": "folds passed since C's side of the path (0: the pull branch at C)",
+    "unstable_modes": "eigenvalues of the tangent with a negative real part found at the segment's middle point",
+    "stable": "no unstable mode found and det K_ff > 0", "det_sign": "sign of det K_ff",
+    "adhered_nm": "pad length closer than contact_gap to the substrate, nm", "min_gap_nm": "smallest pad gap, nm",
+    "iterations": "corrector iterations", "work_aJ": "the clamp's work int P du along the path from C, aJ"}
+COLUMNS = tuple(PATH_COLUMN_UNITS)
 
 
 @dataclass
@@ -116,19 +125,40 @@ class SpatulaPath:
                 "unstable_modes_per_segment": {str(k): v for k, v in r.segment_index.items()},
                 "corrector_iterations_total": int(self.columns["iterations"].sum()), "wall_s": self.wall_s}
 
+    def compare(self, result: PulloffResult) -> dict:
+        """The protocol's C and D (``result``, bisected by its relaxation or Newton route) beside the
+        folds, and the clamp's work over the protocol's recorded cycle between its u_D and u_C (the
+        trapezoid on its pull rows 'A-C' and push-back rows 'E-D', aJ) beside ``hysteresis_aJ``."""
+        lab = result.labels
+        uC, uD = result.u(result.rows[lab["C"]]), result.u(result.rows[lab["D"]]) if "D" in lab else None
+        out = {"protocol_u_C_nm": uC, "protocol_u_D_nm": uD, "u_C_difference_nm": self.fold_C["u_nm"] - uC,
+               "u_D_difference_nm": None if uD is None else self.fold_D["u_nm"] - uD}
+        if uD is not None:
+            push = np.array(sorted((result.u(r), r.P) for r in result.rows if r.branch == "E-D" and r.solver != "jump"))
+            out["protocol_cycle_work_aJ"] = _trapezoid(self.pull, uD, uC) - _trapezoid(push, uD, uC)
+        return out
+
     def csv_rows(self) -> list[dict]:
         c = self.columns
         return [{name: (bool(c[name][i]) if name == "stable" else c[name][i].item()) for name in COLUMNS}
                 for i in range(len(c["u_nm"]))]
 
 
+def _trapezoid(rows: np.ndarray, lo: float, hi: float) -> float:
+    """int_lo^hi P du on rows (u, P) sorted by u, trapezoid, the ends interpolated."""
+    u = np.union1d(rows[(rows[:, 0] > lo) & (rows[:, 0] < hi), 0], [lo, hi])
+    return float(np.trapezoid(np.interp(u, rows[:, 0], rows[:, 1]), u))
+
+
 def spatula_path(spatula, result: PulloffResult, ds: float = 2.0, ds_max: float | None = None,
-                 fold_tol: float = 1e-3, margin: float = 1.0, max_points: int = 20_000, progress=None) -> SpatulaPath:
+                 fold_tol: float = 1e-3, margin: float = 1.0, max_points: int = 20_000,
+                 progress: bool = False) -> SpatulaPath:
     """The S-shaped path from the protocol's state C of ``result`` (a run on ``spatula``) through
     the folds C and D and along the push-back branch to ``margin`` nm past u_C (module docstring).
     ``ds``, ``ds_max``, ``fold_tol`` (nm): the continuation's first and largest step and the folds'
-    accuracy in u. Raises NotConverged if the path does not come back past u_C after a fold where
-    u turns up again (within ``max_points``)."""
+    accuracy in u; ``progress``: a bar over the points (planned: twice u_C / ds). Raises
+    NotConverged if the path does not come back past u_C after a fold where u turns up again
+    (within ``max_points``)."""
     if "C" not in result.labels:
         raise ValueError("the pull-off result has no state C (no jump-off)")
     t0 = time.perf_counter()
@@ -143,7 +173,15 @@ def spatula_path(spatula, result: PulloffResult, ds: float = 2.0, ds_max: float 
             return False
         return p.u >= res.folds[0].u + margin
 
-    res = cont.trace(C.state, ctl, C.z, stop, max_points=max_points, progress=progress)
+    bar = Progress("spatula continuation", {"path": int(2 * max(result.u(C), ds) / ds)}, enabled=progress,
+                   unit="point")
+    bar.start("path")
+    try:
+        res = cont.trace(C.state, ctl, C.z, stop, max_points=max_points,
+                         progress=lambda p: bar.tick(f"u={p.u - result.z_B:8.3f} nm segment {p.segment}"))
+        bar.finish()
+    finally:
+        bar.close()
     if res.message or not res.folds or res.folds[0].kind != "max" or res.folds[-1].kind != "min":
         raise NotConverged(f"the continuation from C (u = {result.u(C):.3f} nm) did not come back past u_C after "
                            f"a fold D ({res.message or 'folds ' + str([f.kind for f in res.folds])})")

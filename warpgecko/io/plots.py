@@ -209,3 +209,43 @@ def seta_figure(result, ss, picks: dict, path, title: str = "", paper: dict | No
     fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.97))
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def spatula_path_figure(path, result, out, title: str = "") -> None:
+    """P(u) of the continuation's path (stable pieces solid, unstable dashed, folds C and D marked)
+    over the protocol's recorded curve (grey), beside the energy barriers of the two jumps."""
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(14, 5.6), gridspec_kw={"width_ratios": [1.3, 1]})
+    proto = np.array([(result.u(r), r.P) for r in result.rows if r.branch not in ("approach", "B")])
+    ax.plot(proto[:, 0], proto[:, 1], "-", color="0.75", lw=4.0, zorder=1, label="protocol (steps and jumps)")
+    c = path.columns
+    seg = c["segment"]
+    for k in np.unique(seg):
+        on = seg == k
+        stable = bool(c["stable"][on][0])
+        ax.plot(c["u_nm"][on], c["P_nN"][on], "-" if stable else "--", lw=1.6, zorder=3,
+                color="tab:blue" if stable else "tab:red")
+    ax.plot([], [], "-", color="tab:blue", label="continuation: stable")
+    ax.plot([], [], "--", color="tab:red", label="continuation: unstable")
+    for name, f, color in (("C", path.fold_C, "tab:red"), ("D", path.fold_D, "tab:green")):
+        ax.plot(f["u_nm"], f["P_nN"], "o", color=color, ms=8, mec="w", zorder=5)
+        ax.annotate(f"{name}: u = {f['u_nm']:.3f} nm", (f["u_nm"], f["P_nN"]), textcoords="offset points",
+                    xytext=(8, 6), fontsize=10, weight="bold", color=color)
+    ax.axhline(0.0, color="0.7", lw=0.8)
+    ax.set_xlabel("clamp displacement u from state B (nm)")
+    ax.set_ylabel("P (nN; > 0 pulls the pad off)")
+    ax.set_title(f"S-shaped equilibrium path; hysteresis {path.hysteresis_aJ():.1f} aJ per cycle", fontsize=10)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.grid(alpha=0.3)
+    b = path.barriers()
+    bx.plot(b["u_nm"], b["jump_off_aJ"], color="tab:red", label="jump-off (pull branch to unstable)")
+    bx.plot(b["u_nm"], b["jump_to_contact_aJ"], color="tab:green", label="jump-to-contact (released to unstable)")
+    bx.set_xlabel("clamp displacement u (nm)")
+    bx.set_ylabel("energy barrier: clamp work along the path (aJ)")
+    bx.set_title("barriers between u_D and u_C", fontsize=10)
+    bx.legend(fontsize=8)
+    bx.grid(alpha=0.3)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=130)
+    plt.close(fig)

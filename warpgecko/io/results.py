@@ -11,6 +11,7 @@ from .outputs import environment, write_csv, write_json
 
 SPATULA_FILES = ("spatula_pulloff.json", "spatula_pulloff.csv", "spatula_pulloff.png")
 SETA_FILES = ("seta_pulloff.json", "seta_pulloff.csv", "seta_pulloff.png")
+PATH_FILES = ("spatula_continuation.json", "spatula_continuation.csv", "spatula_continuation.png")
 
 
 def write_spatula(run, folder, record=None) -> None:
@@ -28,6 +29,26 @@ def write_spatula(run, folder, record=None) -> None:
                          f"{s['solver']}): P_max = {s['P_max_nN']:.2f} nN at u = {s['u_at_P_max_nm']:.1f} nm")
     if record is not None:
         record_spatula(record, run.result, run.spatula)
+    if run.path is not None:
+        write_spatula_path(run, folder)
+
+
+def write_spatula_path(run, folder) -> None:
+    """``folder``/spatula_continuation.{json,csv,png}: the S-shaped path of a ``SpatulaRun`` run
+    with ``continuation`` (its summary, one CSV row per point, P(u) with the branches and folds)."""
+    from ..gecko.spatula_continuation import PATH_COLUMN_UNITS
+    from .plots import spatula_path_figure
+
+    folder = Path(folder)
+    s = run.summary
+    write_json(folder / PATH_FILES[0], dict(s["continuation"], columns=PATH_COLUMN_UNITS, params=s["params"],
+                                            du_nm=s["du_nm"], environment=environment(s["device"])))
+    write_csv(folder / PATH_FILES[1], run.path.csv_rows())
+    p = run.spatula.params
+    spatula_path_figure(run.path, run.result, folder / PATH_FILES[2],
+                        title=f"spatula equilibrium path by continuation ({p.adhesion} adhesion, {p.n_pad} + "
+                              f"{p.n_shaft} elements): folds C at u = {run.path.fold_C['u_nm']:.3f} nm, "
+                              f"D at u = {run.path.fold_D['u_nm']:.3f} nm")
 
 
 def write_seta(run, folder, record=None) -> None:
@@ -58,6 +79,11 @@ def spatula_report(s: dict) -> list[str]:
         ref = paper.SPATULA.get(k)
         lines.append(f"  {k:18s} {s[k]:10.4g}" + (f"   (paper {ref})" if ref else ""))
     lines.append(f"  wall time          {s['wall_s']:10.1f} s")
+    c = s.get("continuation")
+    if c:
+        lines.append(f"  continuation: fold C at u = {c['u_C_nm']:.4f} nm (protocol {c['protocol_u_C_nm']:.4f}), fold D at "
+                     f"u = {c['u_D_nm']:.4f} nm (protocol {c['protocol_u_D_nm']:.4f}); hysteresis "
+                     f"{c['hysteresis_aJ']:.2f} aJ per cycle; {c['n_points']} points in {c['wall_s']:.1f} s")
     return lines
 
 

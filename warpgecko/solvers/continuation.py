@@ -4,15 +4,16 @@ The unknowns are the free DOFs q and u (a clamp displacement, nm, or a load fact
 ``Control`` by a setter as in ``protocol.follow``), the equations the static residual on the free
 DOFs, g_f(q, u) = 0, bordered by the arc-length constraint (Keller's pseudo-arc length)
 
-    <t, (z(q) - z_b, u - u_b)> = ds,     <a, b> = mean_i(a_z,i b_z,i) + a_u b_u,
+    <t, (z(q) - z_b, u - u_b)> = ds,     <a, b> = mean_i(a_z,i b_z,i) + u_s^2 a_u b_u,
 
 with z the free DOFs in nm (positions, and rotations x the frame's length l: ``Newton``'s scaled
 norm times L_s), (z_b, u_b) the last point of the path and t its unit tangent: the step ds (nm)
-mixes the RMS displacement of the free DOFs with the change of u, so the path can turn back in u.
+mixes the RMS displacement of the free DOFs with the change of u (times u_s, nm per unit of u:
+1 for a clamp displacement in nm), so the path can turn back in u.
 Newton's corrector solves, with the exact tangent K = -dg/dq,
 
     [ K_ff        -g_u ] [dq]   [ g_f            ]
-    [ t_z S / n    t_u ] [du] = [ ds - <t, dz> ]        (S: nm per DOF unit, n: free DOFs)
+    [ t_z S / n  u_s^2 t_u ] [du] = [ ds - <t, dz> ]    (S: nm per DOF unit, n: free DOFs)
 
 by SuperLU: the bordered matrix is regular at a simple fold, where K_ff is singular.
 g_u = dg_f/du at fixed free DOFs = -K_fc dc/du + d g_f/du|explicit, exact for a setter affine in
@@ -99,11 +100,14 @@ class ContinuationResult:
 class Continuation:
     """Arc-length continuation on ``scene`` (module docstring): ``setter(control, u)`` prescribes u
     (affine in u); ``ds`` (nm) the first step, adapted between ``ds_min`` and ``ds_max`` to
-    ``target_iter`` corrector iterations; ``fold_tol`` (nm) the accuracy of each fold's u. The
-    tolerances are those of the exact-tangent ``Newton`` of ``scene`` (``newton``)."""
+    ``target_iter`` corrector iterations; ``fold_tol`` (in units of u) the accuracy of each fold's
+    u; ``u_scale`` (nm per unit of u; 1 for a displacement in nm, e.g. L_s for a load factor) weighs
+    u in the arc length. The tolerances are those of the exact-tangent ``Newton`` of ``scene``
+    (``newton``)."""
 
     def __init__(self, scene, setter: Callable, ds: float = 2.0, ds_min: float = 1e-6, ds_max: float | None = None,
-                 fold_tol: float = 1e-3, max_iter: int = 12, target_iter: int = 4, newton: Newton | None = None):
+                 fold_tol: float = 1e-3, max_iter: int = 12, target_iter: int = 4, newton: Newton | None = None,
+                 u_scale: float = 1.0):
         self.scene, self.setter = scene, setter
         self.newton = newton or Newton(scene, tangent="exact")
         if not self.newton.exact:
@@ -114,6 +118,7 @@ class Continuation:
         self.fold_tol = positive("fold_tol (nm)", fold_tol)
         self.max_iter = positive_int("max_iter", max_iter)
         self.target_iter = positive_int("target_iter", target_iter)
+        self.u_scale = positive("u_scale (nm per unit of u)", u_scale)
         nt = self.newton
         self.free = nt.free
         self.n = len(self.free)
@@ -166,7 +171,8 @@ class Continuation:
     def _bordered(self, Kff, g_u, t):
         t_z, t_u = t
         row = sp.csr_matrix((t_z * self.S / self.n)[None, :])
-        A = sp.bmat([[Kff, sp.csc_matrix(-g_u[:, None])], [row, sp.csr_matrix([[t_u]])]], format="csc")
+        corner = sp.csr_matrix([[self.u_scale * self.u_scale * t_u]])
+        A = sp.bmat([[Kff, sp.csc_matrix(-g_u[:, None])], [row, corner]], format="csc")
         try:
             return spla.splu(A)
         except RuntimeError:
@@ -179,7 +185,8 @@ class Continuation:
         return np.concatenate([dx.ravel(), dth.ravel()])[self.free] * self.S
 
     def _dot(self, a, b) -> float:
-        return float(np.mean(a[0] * b[0])) + a[1] * b[1] if self.n else a[1] * b[1]
+        uu = self.u_scale * self.u_scale * a[1] * b[1]
+        return float(np.mean(a[0] * b[0])) + uu if self.n else uu
 
     def _move(self, st, control, u, dq_free, du):
         """st <- st moved by the free-DOF correction dq_free and u + du (clamps moved with it)."""
