@@ -124,7 +124,7 @@ class Continuation:
         self.n = len(self.free)
         self.S = nt._w * scene.length_scale  # nm per DOF unit: 1 on positions, the frame's length on rotations
         self.tol = nt.tolerances
-        self._dc = self._explicit = None
+        self._dc = self._explicit = self._ff = None
 
     # ------------------------------------------------------------------ pieces
     def _set(self, state, control, u: float) -> None:
@@ -164,17 +164,29 @@ class Continuation:
 
     def _jacobian(self, state, control):
         """K_ff (CSC) and g_u at ``state`` (its clamps at u under ``control``)."""
-        K = stiffness(self.scene, state, True, control).tocsr()
+        K = stiffness(self.scene, state, True, control)
         g_u = -(K @ self._dc)[self.free] + self._explicit
-        return K[self.free][:, self.free].tocsc(), g_u
+        if self._ff is None or self._ff[0] != K.data.shape:  # where each entry of K_ff sits in K's blocks
+            tag = sp.bsr_matrix((np.arange(1.0, K.data.size + 1.0).reshape(K.data.shape), K.indices, K.indptr),
+                                shape=K.shape)
+            pattern = tag.tocsr()[self.free][:, self.free].tocsc()
+            self._ff = (K.data.shape, pattern, pattern.data.astype(np.int64) - 1)
+        _, pattern, where = self._ff
+        Kff = pattern.copy()
+        Kff.data = K.data.ravel()[where]
+        return Kff, g_u
 
     def _bordered(self, Kff, g_u, t):
+        """SuperLU of [K_ff, -g_u; t_z S / n, u_s^2 t_u] (assembled in CSC directly), None if singular."""
         t_z, t_u = t
-        row = sp.csr_matrix((t_z * self.S / self.n)[None, :])
-        corner = sp.csr_matrix([[self.u_scale * self.u_scale * t_u]])
-        A = sp.bmat([[Kff, sp.csc_matrix(-g_u[:, None])], [row, corner]], format="csc")
+        n, ends = self.n, Kff.indptr[1:]
+        data = np.insert(Kff.data, ends, t_z * self.S / n)  # the last row: one entry at the end of each column
+        indices = np.insert(Kff.indices, ends, n)
+        data = np.concatenate([data, -g_u, [self.u_scale * self.u_scale * t_u]])  # the last column, dense
+        indices = np.concatenate([indices, np.arange(n + 1)])
+        indptr = np.concatenate([Kff.indptr + np.arange(n + 1), [Kff.indptr[-1] + 2 * n + 1]])
         try:
-            return spla.splu(A)
+            return spla.splu(sp.csc_matrix((data, indices, indptr), shape=(n + 1, n + 1)))
         except RuntimeError:
             return None
 
@@ -189,12 +201,13 @@ class Continuation:
         return float(np.mean(a[0] * b[0])) + uu if self.n else uu
 
     def _move(self, st, control, u, dq_free, du):
-        """st <- st moved by the free-DOF correction dq_free and u + du (clamps moved with it)."""
-        full = self._dc * du
+        """st <- st moved by the free-DOF correction dq_free (x + dx, q <- exp(dtheta) q: the steps
+        are short, so the additive update does not stretch the rods) and u + du (the clamps with it)."""
+        full = np.zeros(self.scene.model.n_dofs)
         full[self.free] = dq_free
-        nt = self.newton
-        dx, dth = nt._split(full)
-        nt._place(st, st.positions(), st.rotations(), dx, dth, 1.0)
+        dx, dth = self.newton._split(full)
+        st.x.assign(st.positions() + dx)
+        st.q.assign(so3.quat_mul(so3.quat_from_rotvec(dth), st.rotations()))
         self._set(st, control, u + du)
         return u + du
 
