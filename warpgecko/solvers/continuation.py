@@ -22,7 +22,7 @@ matrix with the right-hand side (0, 1), oriented along the previous tangent.
 
 Folds: the sign of det K_ff (SuperLU's pivots and the parities of its permutations) changes at a
 limit point, where du/ds = t_u changes sign too. A change between two points is refined by
-regula falsi (Illinois, with bisection) on t_u along the pseudo-arc length from the point
+regula falsi on t_u (every third step a bisection) along the pseudo-arc length from the point
 before it, until |u_a - u_b| and max |t_u| (s_b - s_a) are both <= ``fold_tol`` (nm): u varies by
 less than that over the bracket, which holds the extremum of u. A sign change of det K_ff
 without one of t_u is reported as a bifurcation (not followed). A segment is the part of the path
