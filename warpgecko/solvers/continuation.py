@@ -18,7 +18,10 @@ Newton's corrector solves, with the exact tangent K = -dg/dq,
 by SuperLU: the bordered matrix is regular at a simple fold, where K_ff is singular.
 g_u = dg_f/du at fixed free DOFs = -K_fc dc/du + d g_f/du|explicit, exact for a setter affine in
 u (``displacement_setter``, ``set_load_factor``; checked). The tangent at a point solves the same
-matrix with the right-hand side (0, 1), oriented along the previous tangent.
+matrix with the right-hand side (0, 1), oriented along the previous tangent. A step is accepted
+only if the corrected point lies within ``MAX_CORRECTION`` ds of the predicted one and the tangent
+turns by less than acos(``MIN_TURN_COS``); else it is retried with ds halved (so that the corrector
+cannot cross to another branch where the path is curved, next to a fold).
 
 Folds: the sign of det K_ff (SuperLU's pivots and the parities of its permutations) changes at a
 limit point, where du/ds = t_u changes sign too. A change between two points is refined by
@@ -48,6 +51,9 @@ from .tangent import stiffness
 
 #: the smallest cosine between successive unit tangents of an accepted step (about 26 degrees)
 MIN_TURN_COS = 0.9
+#: the largest distance of the corrected point from the predicted one, as a fraction of ds: a corrector
+#: that travels farther may have crossed to another branch (the step is retried shorter)
+MAX_CORRECTION = 0.3
 #: eigenvalues of K_ff nearest zero examined for a segment's unstable modes
 UNSTABLE_PROBE = 12
 
@@ -267,6 +273,7 @@ class Continuation:
         t_z, t_u = base.tangent
         st = base.state.copy()
         u = self._move(st, control, base.u, t_z * ds / self.S, t_u * ds)
+        predicted, u_pred = st.copy(), u
         nt = self.newton
         for it in range(1, self.max_iter + 1):
             g = self._g(st, control)
@@ -293,6 +300,9 @@ class Continuation:
                     self._set(st, control, u)
                     ok, *_ = nt._check(st, control)
                 if ok:
+                    dz = self._offset(st, predicted)
+                    if np.sqrt(self._dot((dz, u - u_pred), (dz, u - u_pred))) > MAX_CORRECTION * ds:
+                        return None  # too far from the prediction: perhaps another branch
                     Kff, g_u = self._jacobian(st, control)
                     return st, u, it, Kff, g_u
         return None
