@@ -215,7 +215,7 @@ def spatula_path_figure(path, result, out, title: str = "") -> None:
     """P(u) of the continuation's path (stable pieces solid, unstable dashed, folds C and D marked)
     over the protocol's recorded curve (grey), beside the energy barriers of the two jumps."""
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(14, 5.6), gridspec_kw={"width_ratios": [1.3, 1]})
-    proto = np.array([(result.u(r), r.P) for r in result.rows if r.branch not in ("approach", "B")])
+    proto = np.array([(result.u(r), r.P) for r in result.rows[result.labels["B"]:]])  # from B on, in order
     ax.plot(proto[:, 0], proto[:, 1], "-", color="0.75", lw=4.0, zorder=1, label="protocol (steps and jumps)")
     c = path.columns
     seg = c["segment"]
