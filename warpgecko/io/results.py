@@ -81,8 +81,8 @@ def spatula_report(s: dict) -> list[str]:
     lines.append(f"  wall time          {s['wall_s']:10.1f} s")
     c = s.get("continuation")
     if c:
-        lines.append(f"  continuation: fold C at u = {c['u_C_nm']:.4f} nm (protocol {c['protocol_u_C_nm']:.4f}), fold D at "
-                     f"u = {c['u_D_nm']:.4f} nm (protocol {c['protocol_u_D_nm']:.4f}); hysteresis "
+        lines.append(f"  continuation: fold C at u = {c['u_C_nm']:.4f} nm (protocol {c['protocol_u_C_nm']:.4f}), "
+                     f"fold D at u = {c['u_D_nm']:.4f} nm (protocol {c['protocol_u_D_nm']:.4f}); hysteresis "
                      f"{c['hysteresis_aJ']:.2f} aJ per cycle; {c['n_points']} points in {c['wall_s']:.1f} s")
     return lines
 

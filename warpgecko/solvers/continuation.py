@@ -362,7 +362,8 @@ class Continuation:
             out.points.append(new)
             if progress is not None:
                 progress(new)
-            grow = 1.5 if new.iterations <= self.target_iter else (0.7 if new.iterations > self.target_iter + 2 else 1.0)
+            it = new.iterations
+            grow = 1.5 if it <= self.target_iter else (0.7 if it > self.target_iter + 2 else 1.0)
             ds = float(np.clip(ds * grow, self.ds_min, self.ds_max))
             if stop(new, out):
                 break
