@@ -8,7 +8,7 @@ the reference, ``default`` the paper's mesh (300 + 35), ``reference`` the refere
 """
 from __future__ import annotations
 
-from ..validation import choice
+from ..validation import choice, positive, positive_int
 
 # every preset solves by the Newton route (``warpgecko.solvers.route``): Newton first (25
 # iterations, exact tangent), else a step relaxed (viscous) to 1e-4 and Newton, relaxation to tol
@@ -39,3 +39,28 @@ def spatula_preset(accuracy: str) -> dict:
 def seta_preset(soft: bool = False) -> dict:
     """Settings of the stiff or the ``soft`` seta: step ``du`` and end ``u_max`` (nm) and the route."""
     return dict(SETA["soft" if soft else "stiff"])
+
+
+def _check_setting(key: str, value):
+    """One setting of a spatula preset, checked (ValueError naming it and its range)."""
+    if key in ("n_pad", "n_shaft"):
+        return positive_int(f"{key} (elements)", value)
+    if key in ("newton_first", "max_newton_iter"):
+        return positive_int(key, value, minimum=0 if key == "newton_first" else 1)
+    if key in ("du", "tol"):
+        positive(f"{key} ({'nm' if key == 'du' else 'relative residual'})", value)
+        return float(value)
+    allowed = {"solver": ("relax", "newton"), "method": ("viscous", "kinetic", "fire"), "tangent": ("effects", "exact")}
+    return choice(key, value, allowed[key])
+
+
+def spatula_settings(accuracy: str, **overrides) -> dict:
+    """The preset ``accuracy`` with ``overrides`` (any of its keys: mesh ``n_pad``, ``n_shaft``, step
+    ``du`` in nm, the route's ``solver``, ``method``, ``tol``, ``tangent``, ``newton_first``,
+    ``max_newton_iter``); ValueError naming an unknown key or a value out of range."""
+    s = dict(spatula_preset(accuracy), accuracy=accuracy)
+    bad = sorted(set(overrides) - set(SPATULA[accuracy]))
+    if bad:
+        raise ValueError(f"unknown spatula setting(s) {', '.join(bad)}; known: {', '.join(SPATULA[accuracy])}")
+    s.update({k: _check_setting(k, v) for k, v in overrides.items()})
+    return s

@@ -144,9 +144,19 @@ def _plain(x):
 
 
 def write_json(path, data: dict) -> None:
-    with open(path, "w") as fh:
-        json.dump(_plain(data), fh, indent=2, sort_keys=False)
-        fh.write("\n")
+    """``data`` as JSON at ``path``, written to a temporary file beside it and renamed into place
+    (a kill never leaves half a file)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(_plain(data), fh, indent=2, sort_keys=False)
+            fh.write("\n")
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def write_csv(path, rows: list[dict]) -> None:
