@@ -5,7 +5,9 @@ is pulled normal to the substrate until every tip has released.
 
 Without --spatula DIR the spatula runs first (warpgecko.gecko.multiscale; its results go to
 OUT/spatula, with --spatula-accuracy and --spatula-param setting any of its parameters); with it,
-the fitted tip law stored in DIR/spatula_pulloff.json is reused. Writes OUT/seta_pulloff.json, .csv
+the fitted tip law stored in DIR/spatula_pulloff.json is reused; with --tip-variability STUDY_DIR
+each tip carries the law of its own spatula, drawn from the spatulae of a study
+(scenarios/spatula_study.py). Writes OUT/seta_pulloff.json, .csv
 (column 'kind': equilibrium or cascade state) and .png; with --record, a Rerun replay: per row the
 seta (attached branches blue, released red, tips), P (uN) against u and the attached tips, on the
 timelines load_step and u_nm. Exit codes: 0 done, 1 a solver failed, 2 a bad argument, 130/143
@@ -13,6 +15,7 @@ interrupted (nothing written).
 
     python scenarios/seta_pulloff.py --out out/seta --record out/seta/seta.rrd
     python scenarios/seta_pulloff.py --out out/coarse --spatula out/seta/spatula --n-per-branch 2 --du 50
+    python scenarios/seta_pulloff.py --out out/varied --tip-variability out/random --tip-seed 1
 """
 from __future__ import annotations
 
@@ -44,6 +47,13 @@ def parser():
     ap.add_argument("--spatula", metavar="DIR",
                     help="reuse the spatula result in DIR (its spatula_pulloff.json with the fitted tip law); "
                          "default: run the spatula first, into OUT/spatula")
+    ap.add_argument("--tip-variability", metavar="STUDY_DIR",
+                    help="each of the 256 tips carries its own spatula's law, drawn with replacement from the "
+                         "spatulae of the finished study in STUDY_DIR (scenarios/spatula_study.py; its "
+                         "tip_laws.json); the seta stands on their mean H_sp, each tip starting at its own state B; "
+                         "default: every tip the same spatula")
+    ap.add_argument("--tip-seed", type=cli.positive(int, "--tip-seed", zero_ok=True), default=0,
+                    help="--tip-variability: seed of the draw of the tips' spatulae (numpy default_rng)")
     ap.add_argument("--spatula-accuracy", choices=["fast", "default", "reference"], default="default",
                     help="the spatula run's preset (as spatula_pulloff.py --accuracy)")
     ap.add_argument("--spatula-n-pad", type=cli.positive(int, "--spatula-n-pad"),
@@ -62,6 +72,9 @@ def main(argv=None) -> int:
     cli.check_record(ap, args.record, args.out)
     if args.spatula and (args.spatula_param or args.spatula_n_pad):
         ap.error("--spatula-param and --spatula-n-pad set the spatula run, which --spatula replaces; give one or the other")
+    if args.tip_variability and (args.spatula or args.spatula_param or args.spatula_n_pad):
+        ap.error("--tip-variability takes the tips' laws from a study, which replaces the spatula run of --spatula, "
+                 "--spatula-param and --spatula-n-pad; give one or the other")
     from warpgecko.gecko.presets import seta_preset, spatula_preset
 
     settings = dict(seta_preset(args.soft), solver=args.solver, tol=args.tol, newton_first=args.newton_first)
@@ -69,6 +82,14 @@ def main(argv=None) -> int:
     stored = cli.read_spatula(ap, args.spatula) if args.spatula else None
     if stored is not None:
         cli.check_u_max(ap, settings["u_max"], stored["law"], stored["path"])
+    tips = None
+    if args.tip_variability:
+        from warpgecko.gecko.seta import N_TIPS
+        from warpgecko.gecko.tip_law import draw_tip_laws
+
+        study = cli.read_tip_variability(ap, args.tip_variability)
+        tips = draw_tip_laws(study["entries"], N_TIPS, args.tip_seed)
+        cli.check_u_max(ap, settings["u_max"], tips["laws"], study["path"])
     cli.start_warp(args.verbose)
     cli.import_rerun(ap, args.record)
     from warpgecko.device import resolve_device
@@ -79,23 +100,28 @@ def main(argv=None) -> int:
     sp_settings = dict(spatula_preset(args.spatula_accuracy), accuracy=args.spatula_accuracy)
     if args.spatula_n_pad:
         sp_settings["n_pad"] = args.spatula_n_pad
-    sp_params = None if stored else cli.spatula_params(ap, sp_settings, args.spatula_param, flag="--spatula-param")
+    sp_params = None if stored or tips else cli.spatula_params(ap, sp_settings, args.spatula_param, flag="--spatula-param")
     try:
         device = resolve_device(args.device)
     except ValueError as err:
         ap.error(f"--device: {err}")
     with staged_output(args.out, "scenarios/seta_pulloff.py") as tmp:
-        if stored is None:
+        law_of_tip, source = None, {}
+        if tips is not None:
+            law, H_sp, law_of_tip = tips["laws"], tips["H_sp_nm"], tips["law_of_tip"]
+            source = {"tip_variability": args.tip_variability, "tip_seed": args.tip_seed,
+                      "tip_variants": tips["variant_of_tip"], "n_distinct_tip_laws": len(law)}
+        elif stored is None:
             sp = multiscale.spatula_pulloff(sp_params, sp_settings, device=device, progress=not args.quiet)
             write_spatula(sp, tmp / "spatula")
             print("\n".join(spatula_report(sp.summary)), flush=True)
             cli.check_u_max(ap, settings["u_max"], sp.law, "the spatula run")
-            law, H_sp, source = sp.law, sp.summary["H_sp_nm"], f"{args.out}/spatula"
+            law, H_sp, source = sp.law, sp.summary["H_sp_nm"], {"spatula": f"{args.out}/spatula"}
         else:
-            law, H_sp, source = stored["law"], stored["H_sp_nm"], args.spatula
+            law, H_sp, source = stored["law"], stored["H_sp_nm"], {"spatula": args.spatula}
         params = multiscale.seta_params(H_sp, args.soft, n_per_branch=args.n_per_branch)
         run = multiscale.seta_pulloff(params, law, settings, device=device, progress=not args.quiet,
-                                      source={"spatula": source, "spatula_H_sp_nm": H_sp})
+                                      source={**source, "spatula_H_sp_nm": H_sp}, law_of_tip=law_of_tip)
         write_seta(run, tmp, record=tmp.file(args.record) if args.record else None)
     print("\n".join(seta_report(run.summary)) + f"   -> {args.out}")
     return 0

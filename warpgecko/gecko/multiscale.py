@@ -119,23 +119,24 @@ def seta_params(H_sp: float, soft: bool = False, **kw) -> SetaParams:
     return p.soft() if soft else p
 
 
-def seta_pulloff(params: SetaParams, law: TipLaw, settings: dict, device=None, progress: bool = True,
-                 source: dict | None = None) -> SetaRun:
+def seta_pulloff(params: SetaParams, law: TipLaw | list[TipLaw], settings: dict, device=None, progress: bool = True,
+                 source: dict | None = None, law_of_tip=None) -> SetaRun:
     """The seta pull-off (``seta_pulloff.SetaPulloff``) with the tip law ``law`` at its tips and the
     route, step ``du`` and end ``u_max`` (nm) of ``settings`` (``presets.seta_preset``, possibly with
     changes; its ``soft`` says which of the paper's values to compare with). ``source``: where the
-    law came from, added to the summary. Raises ValueError if ``u_max`` cannot reach the release
+    law came from, added to the summary. A list of laws with ``law_of_tip`` (each tip's index into
+    it, ``tip_law.draw_tip_laws``) gives every tip its own law. Raises ValueError if ``u_max`` cannot reach the release
     (``release_bound``), NotConverged where the protocol cannot go on."""
     if not settings["u_max"] > release_bound(law):
         raise ValueError(f"u_max = {settings['u_max']:g} nm cannot reach the seta's release: a tip lets go only "
                          f"past the tip law's jump-off u_C = {release_bound(law):.1f} nm; u_max must exceed that")
     t0 = time.perf_counter()
-    ss = build_seta_scene(params, law, device=device)
+    ss = build_seta_scene(params, law, device=device, law_of_tip=law_of_tip)
     route = route_settings(settings)
     result = SetaPulloff(ss, solver_route(ss.scene, **route), SetaConfig(du=settings["du"], u_max=settings["u_max"]),
                          progress=progress).run()
     wall = time.perf_counter() - t0
-    out = seta_summary(result, ss, law)
+    out = seta_summary(result, ss)
     soft = bool(settings.get("soft", False))
     out.update({"soft": soft, "solver": route["solver"], "device": ss.model.device, "wall_s": wall,
                 "du_nm": settings["du"], "u_max_nm": settings["u_max"],

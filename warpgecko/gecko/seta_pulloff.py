@@ -23,7 +23,7 @@ from ..progress import Progress
 from ..scene import Scene
 from .seta import Seta, SetaParams, build_seta
 from ..solvers.result import NotConverged
-from .tip_law import TipLaw
+from .tip_law import TipLaw, tip_laws
 from ..validation import positive, positive_int
 
 
@@ -39,14 +39,18 @@ class SetaScene:
         return self.scene.model
 
 
-def build_seta_scene(params: SetaParams, law: TipLaw, copies: int = 1, dtype="float64", device=None) -> SetaScene:
+def build_seta_scene(params: SetaParams, law: TipLaw | list[TipLaw], copies: int = 1, dtype="float64", device=None,
+                     law_of_tip=None) -> SetaScene:
     """Seta with elasticity, the tip law at its 256 tips (u measured from the reference tips at
-    Z = 0, the spatula's state B) and the clamp at the top node and cross-section."""
+    Z = 0, the spatula's state B) and the clamp at the top node and cross-section. ``law``: one law
+    for every tip, or a list of laws with ``law_of_tip``, the index of each tip's law
+    (``TipLawEffect``)."""
     seta = build_seta(params, copies=copies, dtype=dtype, device=device)
     m = seta.model
-    tips = TipLawEffect(m, seta.local_tips, [law])
+    laws = tip_laws(law)
+    tips = TipLawEffect(m, seta.local_tips, laws, law_of_tip)
     clamp = Clamp(m, nodes=[seta.local_top], frames=[seta.local_top_frame])
-    scale = max(abs(law.P_max_nN), 1.0)
+    scale = max(max(abs(one.P_max_nN) for one in laws), 1.0)
     scene = Scene(m, [Elasticity(m), tips], [clamp], force_scale=scale, length_scale=params.H0)
     return SetaScene(seta, scene, tips, clamp)
 
@@ -142,13 +146,16 @@ class SetaPulloff:
         return SetaResult(rows, time.perf_counter() - t0)
 
 
-def summary(result: SetaResult, ss: SetaScene, law: TipLaw) -> dict:
+def summary(result: SetaResult, ss: SetaScene) -> dict:
+    """The numbers of section 6; the upper bound is the sum of the tips' spatula P_max (256 x P_max
+    where every tip carries the same law), ``spatula_P_max_nN`` their mean."""
     pull = result.pull_rows()
     i = int(np.argmax([r.P for r in pull]))
     rep = ss.seta.report
     n_tips = int(ss.seta.tip_nodes.shape[1])
     first_release = next((r.u for r in result.rows if r.n_attached < n_tips or r.switched), None)
     tip_P = ss.tips.tip_forces(pull[i].state)
+    tip_P_max = np.array([law.P_max_nN for law in ss.tips.laws])[ss.tips.law_of_tip[:n_tips]]
     return {
         "P_max_uN": pull[i].P * 1e-3,
         "u_at_P_max_um": pull[i].u * 1e-3,
@@ -156,12 +163,12 @@ def summary(result: SetaResult, ss: SetaScene, law: TipLaw) -> dict:
         "n_attached_at_P_max": pull[i].n_attached,
         "u_first_release_um": None if first_release is None else first_release * 1e-3,
         "u_all_released_um": next(r.u for r in pull if r.n_attached == 0) * 1e-3,
-        "upper_bound_uN": n_tips * law.P_max_nN * 1e-3,
+        "upper_bound_uN": float(tip_P_max.sum()) * 1e-3,
         # how the load is shared at P_max: the tips' own forces (nN; negative = pushed into the substrate)
         "tip_P_at_P_max_nN": {"min": float(tip_P.min()), "median": float(np.median(tip_P)),
                               "max": float(tip_P.max()), "sum": float(tip_P.sum())},
         "n_tips_pushed_at_P_max": int((tip_P < 0).sum()),
-        "spatula_P_max_nN": law.P_max_nN,
+        "spatula_P_max_nN": float(tip_P_max.mean()),
         "L_se_um": rep["L_se_um"],
         "L_se_3d_um": rep["L_se_3d_um"],
         "L_sh_um": rep["L_sh_um"],

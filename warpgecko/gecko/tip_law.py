@@ -134,9 +134,30 @@ class TipLaw:
         return TipLaw.from_dict(d["tip_law"] if "tip_law" in d else d)
 
 
-def release_bound(law: TipLaw) -> float:
+def release_bound(law: TipLaw | list[TipLaw]) -> float:
     """The least clamp displacement (nm) at which a structure pulled from above, such as the seta,
-    can have let go of every tip that carries ``law``: a tip releases only once pulled past the
-    law's jump-off u_C, and the clamp has moved at least as far as any tip it pulls (the
-    structure's own stretch comes on top)."""
-    return float(law.u_C)
+    can have let go of every tip that carries ``law`` (or one of the laws of a list): a tip
+    releases only once pulled past its law's jump-off u_C, and the clamp has moved at least as far
+    as any tip it pulls (the structure's own stretch comes on top)."""
+    return float(max(one.u_C for one in tip_laws(law)))
+
+
+def tip_laws(law: TipLaw | list[TipLaw]) -> list[TipLaw]:
+    """``law`` as a list of laws (a single law: a list of one)."""
+    return list(law) if isinstance(law, (list, tuple)) else [law]
+
+
+def draw_tip_laws(entries: list[dict], n_tips: int, seed: int) -> dict:
+    """Tips that each carry their own spatula's law: ``n_tips`` draws with replacement
+    (``numpy.random.default_rng(seed)``) from ``entries``, the ok rows of a study
+    (``tip_laws.json``: {'variant', 'H_sp_nm', 'tip_law'}). Returns the drawn ``laws`` (one per
+    distinct variant), ``law_of_tip`` (an index into ``laws`` per tip), ``variant_of_tip`` and
+    ``H_sp_nm``, the mean H_sp of the tips' spatulae (nm; the seta stands on it, each tip starting
+    at its own state B)."""
+    if not entries:
+        raise ValueError("the study holds no spatula that finished ok; its tip laws are empty")
+    pick = np.random.default_rng(seed).integers(0, len(entries), n_tips)
+    distinct, law_of_tip = np.unique(pick, return_inverse=True)
+    return {"laws": [TipLaw.from_dict(entries[k]["tip_law"]) for k in distinct],
+            "law_of_tip": law_of_tip.astype(np.int32), "variant_of_tip": [int(entries[k]["variant"]) for k in pick],
+            "H_sp_nm": float(np.mean([entries[k]["H_sp_nm"] for k in pick]))}

@@ -199,6 +199,27 @@ def read_spatula(ap: argparse.ArgumentParser, folder, flag: str = "--spatula") -
     return {"data": data, "law": law, "H_sp_nm": H_sp, "path": str(path)}
 
 
+def read_tip_variability(ap: argparse.ArgumentParser, folder, flag: str = "--tip-variability") -> dict:
+    """The tip laws of the spatula study in ``folder`` (its tip_laws.json, written by
+    scenarios/spatula_study.py); exit 2 naming ``flag`` if it is missing, unreadable or holds no law."""
+    from ..gecko.tip_law import TipLaw
+
+    path = Path(folder) / "tip_laws.json"
+    if not path.is_file():
+        ap.error(f"{flag} {folder} holds no tip_laws.json (a finished study of scenarios/spatula_study.py --out "
+                 f"{folder}; an unfinished one resumes with its own command)")
+    try:
+        entries = json.loads(path.read_text())["laws"]
+        for e in entries:
+            TipLaw.from_dict(e["tip_law"])
+            float(e["H_sp_nm"]), int(e["variant"])
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        ap.error(f"{flag} {folder}: {path.name} is not a study's tip laws ({type(err).__name__}: {err})")
+    if not entries:
+        ap.error(f"{flag} {folder}: the study has no spatula that finished ok, so no tip law to draw from")
+    return {"entries": entries, "path": str(path)}
+
+
 def check_u_max(ap: argparse.ArgumentParser, u_max: float, law, where: str) -> None:
     """Exit 2 naming --u-max if the seta cannot release within ``u_max`` (nm) under the tip law
     ``law`` (from ``where``): ``gecko.tip_law.release_bound``."""

@@ -73,6 +73,12 @@ def _quantiles(x) -> dict:
             "max": float(np.max(x))}
 
 
+def _correlation(x, y) -> float | None:
+    """Pearson's correlation of x and y; None where either is constant."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    return float(np.corrcoef(x, y)[0, 1]) if np.ptp(x) > 0 and np.ptp(y) > 0 else None
+
+
 def seta_bound(P_max_nN, seed: int = 0) -> dict:
     """What the spatulae's P_max (nN) imply for a seta of ``N_TIPS`` tips (uN): the upper bound
     ``N_TIPS`` x P_max if every tip had the same spatula (its quantiles over the spatulae), and the
@@ -103,8 +109,7 @@ def summary(spec: StudySpec, rows: list[dict]) -> dict:
                          for k in ("P_max_nN", "u_release_nm", "H_sp_nm")}
             trends[p]["values"] = values
         elif len(ok) > 2:
-            x = np.array([r[p] for r in ok])
-            trends[p] = {f"corr_with_{k}": float(np.corrcoef(x, [r[k] for r in ok])[0, 1])
+            trends[p] = {f"corr_with_{k}": _correlation([r[p] for r in ok], [r[k] for r in ok])
                          for k in ("P_max_nN", "u_release_nm", "H_sp_nm")}
     out["trends"] = trends
     if spec.kind == "random" and ok:
