@@ -92,7 +92,9 @@ def study_spec(ap, args):
         return spec.random_study(args.random, args.seed, [c for cv in args.cv for c in cv], base, args.accuracy,
                                  overrides, args.batch, args.batch_fn)
     except (TypeError, ValueError) as err:
-        ap.error(str(err))
+        msg = str(err)  # a variant out of range: name the flags that made it
+        flags = ("--vary" if args.vary else "--random / --cv") + (" / --param" if args.param else "")
+        ap.error(msg if msg.startswith("--") else f"{flags}: {msg}")
 
 
 def main(argv=None) -> int:
@@ -100,17 +102,17 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.dask_local and args.scheduler:
         ap.error("--dask-local and --scheduler both choose the Dask cluster; give one")
-    st = study_spec(ap, args)
     from warpgecko.study import runner, store
 
     if args.dask_local or args.scheduler:
         try:
-            runner.check_dask()
             if args.scheduler:
                 runner.scheduler_address(args.scheduler)
+            runner.check_dask()
         except (RuntimeError, ValueError) as err:
             ap.error(f"{'--scheduler' if args.scheduler else '--dask-local'}: {err}")
     cli.start_warp(args.verbose)
+    st = study_spec(ap, args)
     device = args.device
     if not (args.dask_local or args.scheduler):  # Dask workers resolve the device on their own machines
         from warpgecko.device import resolve_device

@@ -11,12 +11,16 @@ STORED = json.loads((Path(__file__).parent / "data" / "spatula_pulloff_paper.jso
 S = STORED["summary"]
 #: copies run by this process (a resumed study must not run the finished chunks' copies again)
 CALLS = []
+#: a copy with this A_H raises KeyboardInterrupt (an interrupted study), None: none
+INTERRUPT_AT_A_H = None
 
 
 def run_batch(params, accuracy="fast", device=None, progress=True, **overrides):
     spatula_settings(accuracy, **overrides)
     out = []
     for p in params:
+        if INTERRUPT_AT_A_H is not None and p.A_H == INTERRUPT_AT_A_H:
+            raise KeyboardInterrupt
         CALLS.append(p)
         if p.E < 0.01:
             out.append({"status": "failed", "reason": f"NotConverged: E = {p.E} GPa (the double fails it)"})

@@ -18,7 +18,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 SCRIPTS = ("spatula_pulloff.py", "seta_pulloff.py", "bench_relaxation.py", "accuracy_vs_time.py",
-           "cantilever_demo.py", "pyelastica_reference.py", "convergence_study.py")
+           "cantilever_demo.py", "pyelastica_reference.py", "convergence_study.py", "spatula_study.py")
 LAW = ROOT / "tests" / "data" / "spatula_pulloff_paper.json"
 
 
@@ -59,6 +59,12 @@ BAD = {
                             ["--reference-mesh", "-5"], ["--device", "tpu"], ["--reference-from", "/nonexistent.json"]],
     "cantilever_demo.py": [["--elements", "0"], ["--load", "-5"], ["--device", "tpu"]],
     "convergence_study.py": [["--cases", "slender,glass"], ["--device", "tpu"]],
+    "spatula_study.py": [["--batch", "0"], ["--vary", "alpha_sp=30:95:3"], ["--vary", "stiffness=1,2"],
+                         ["--vary", "E=1:2"], ["--random", "0"], ["--random", "4"], ["--cv", "E=0.1"],
+                         ["--random", "4", "--cv", "E=-0.1"], ["--dask-local", "0"], ["--scheduler", "http://h:1"],
+                         ["--param", "E=-2", "--vary", "alpha_sp=30,60"], ["--accuracy", "perfect"],
+                         ["--device", "tpu"], ["--batch-fn", "nowhere:run", "--vary", "E=1,2"],
+                         ["--n-pad", "0"], ["--du", "-1"]],
     "pyelastica_reference.py": [["--elements", "0"], ["--load", "-1"], ["--tol", "0"], ["--max-wall-s", "nan"]],
 }
 CASES = [(s, flag) for s, flags in BAD.items() for flag in flags]
