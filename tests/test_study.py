@@ -138,3 +138,28 @@ def test_dask_local_cluster_gives_the_local_table_row_for_row(tmp_path, monkeypa
     assert (tmp_path / "dask" / "study.csv").read_text() == (tmp_path / "local" / "study.csv").read_text()
     s = json.loads((tmp_path / "dask" / "study_summary.json").read_text())
     assert len(s["workers"]) == 2 and s["n_failed"] == 6  # both workers ran chunks; failed rows came back too
+
+
+def test_each_seta_tip_carries_its_own_law():
+    """--tip-variability's seta: tips alternate between the stored law and one with P x 1.5; the
+    kernel's tip forces follow each tip's law, and the upper bound sums the tips' P_max."""
+    from warpgecko.gecko.seta import SetaParams
+    from warpgecko.gecko.seta_pulloff import build_seta_scene
+    from warpgecko.gecko.tip_law import TipLaw
+    from warpgecko.scene import Scene
+
+    law = TipLaw.load(study_double.Path(study_double.__file__).parent / "data" / "spatula_pulloff_paper.json")
+    strong = TipLaw.from_dict(dict(law.to_dict(), coef={k: [1.5 * c for c in v] for k, v in law.coef.items()},
+                                   P_max_nN=1.5 * law.P_max_nN))
+    which = np.arange(256) % 2
+    ss = build_seta_scene(SetaParams(n_per_branch=1), [law, strong], device="cpu", law_of_tip=which)
+    st, ctl = ss.scene.state(), ss.model.control()
+    x = st.positions()
+    x[ss.tips.nodes, 2] += 60.0  # every tip pulled 60 nm off its state B
+    st.x.assign(x)
+    tips_only = Scene(ss.model, [ss.tips], [ss.clamp], force_scale=1.0, length_scale=1.0)
+    f_z = tips_only.evaluate_forces(st, ctl)[0].numpy()[ss.tips.nodes, 2]  # the kernel's force on each tip, nN
+    P60 = law.attached(60.0)[0]
+    assert P60 > 1.0
+    assert np.allclose(-f_z[which == 0], P60) and np.allclose(-f_z[which == 1], 1.5 * P60)  # P > 0 pulls down
+    assert np.allclose(ss.tips.tip_forces(st), -f_z)
