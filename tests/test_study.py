@@ -127,17 +127,33 @@ def test_random_study_reports_the_seta_bound_and_feeds_the_seta_tips(tmp_path):
 
 
 def test_dask_local_cluster_gives_the_local_table_row_for_row(tmp_path, monkeypatch):
-    pytest.importorskip("distributed")
+    """A distributed.LocalCluster of 2 worker processes on the CPU, reached as --scheduler
+    dask://HOST:PORT (--dask-local N starts the same cluster inside the run)."""
+    distributed = pytest.importorskip("distributed")
+    import os
     from pathlib import Path
 
-    tests = str(Path(__file__).parent)  # the workers import the double from here
-    monkeypatch.setenv("PYTHONPATH", tests + ":" + __import__("os").environ.get("PYTHONPATH", ""))
+    # the workers import the double from tests/ (and warpgecko from this checkout, conftest.py)
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]))
     flags = ["--vary", "alpha_sp=40:80:3", "--vary", "A_H=0.09,0.11", "--vary", "E=0.001,2", "--batch", "2"]
     assert study(tmp_path / "local", *flags) == 0
-    assert study(tmp_path / "dask", *flags, "--dask-local", "2") == 0
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
+        address = cl.scheduler_address.replace("tcp://", "dask://")
+        assert study(tmp_path / "dask", *flags, "--scheduler", address) == 0
     assert (tmp_path / "dask" / "study.csv").read_text() == (tmp_path / "local" / "study.csv").read_text()
     s = json.loads((tmp_path / "dask" / "study_summary.json").read_text())
     assert len(s["workers"]) == 2 and s["n_failed"] == 6  # both workers ran chunks; failed rows came back too
+    assert not any(str(os.getpid()) in w for w in s["workers"])  # none ran in this process
+
+
+def test_a_dask_flag_without_dask_says_how_to_install_it(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if not installed
+    for flag in (["--dask-local", "2"], ["--scheduler", "dask://localhost:8786"]):
+        with pytest.raises(SystemExit) as exit_:
+            study(tmp_path / "s", "--vary", "E=1,2", *flag)
+        err = capsys.readouterr().err
+        assert exit_.value.code == 2 and flag[0] in err and "pip install 'warpgecko[dask]'" in err
+    assert not (tmp_path / "s").exists()
 
 
 def test_each_seta_tip_carries_its_own_law():
@@ -163,3 +179,15 @@ def test_each_seta_tip_carries_its_own_law():
     assert P60 > 1.0
     assert np.allclose(-f_z[which == 0], P60) and np.allclose(-f_z[which == 1], 1.5 * P60)  # P > 0 pulls down
     assert np.allclose(ss.tips.tip_forces(st), -f_z)
+
+
+def test_a_large_table_is_also_written_as_parquet(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    from warpgecko.study.tables import PARQUET_ROWS, write_table
+
+    rows = [{"variant": i, "E": 1.0 + i, "status": "ok" if i % 7 else "failed", "P_max_nN": None if i % 7 == 0
+             else 8.0 + 1e-3 * i} for i in range(PARQUET_ROWS)]
+    assert write_table(rows[:10], tmp_path / "small") == ["small.csv"]
+    assert write_table(rows, tmp_path / "big") == ["big.csv", "big.parquet"]
+    back = pq.read_table(tmp_path / "big.parquet").to_pylist()
+    assert back == rows  # failed rows keep their empty results (null)

@@ -26,7 +26,11 @@ DASK_REQUIREMENT = "dask[distributed]"
 
 def check_dask() -> None:
     """RuntimeError saying how to install Dask's distributed scheduler if it is missing."""
-    if importlib.util.find_spec("distributed") is None:
+    try:
+        found = importlib.util.find_spec("distributed") is not None
+    except (ImportError, ValueError):  # a broken or blocked install
+        found = False
+    if not found:
         raise RuntimeError(f"the Dask flags need {DASK_REQUIREMENT}, which is not installed: pip install "
                            f"'warpgecko[dask]' (or pip install '{DASK_REQUIREMENT}')")
 
