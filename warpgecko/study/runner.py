@@ -115,7 +115,11 @@ def _run_dask(spec, todo, device, finish, dask_local, scheduler) -> dict:
                            dashboard_address=None) if dask_local else None
     errors = {}
     try:
-        with Client(cluster if cluster is not None else scheduler_address(scheduler)) as client:
+        try:
+            client = Client(cluster if cluster is not None else scheduler_address(scheduler), timeout="20s")
+        except (OSError, TimeoutError) as err:
+            raise RuntimeError(f"cannot reach the Dask scheduler {scheduler}: {err}") from None
+        with client:
             futures = {client.submit(run_chunk, *_task(spec, k), device, spec.batch_fn, pure=False,
                                      key=f"warpgecko-chunk-{k:04d}-{os.getpid()}"): k for k in todo}
             for fut in as_completed(futures):
