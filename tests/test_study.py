@@ -137,7 +137,7 @@ def test_dask_local_cluster_gives_the_local_table_row_for_row(tmp_path, monkeypa
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]))
     flags = ["--vary", "alpha_sp=40:80:3", "--vary", "A_H=0.09,0.11", "--vary", "E=0.001,2", "--batch", "2"]
     assert study(tmp_path / "local", *flags) == 0
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cl:
         address = cl.scheduler_address.replace("tcp://", "dask://")
         assert study(tmp_path / "dask", *flags, "--scheduler", address) == 0
     assert (tmp_path / "dask" / "study.csv").read_text() == (tmp_path / "local" / "study.csv").read_text()

@@ -48,14 +48,13 @@ def run_chunk(params: list[dict], accuracy: str, overrides: dict, device: str, b
     """One chunk: ``batch_fn`` ('module:function', ``spatula_batch.run_batch`` by default) of the
     SpatulaParams fields ``params`` on ``device`` (resolved here, on the machine that runs it); its
     results with the wall time and where it ran."""
-    import warp as wp
-
-    wp.config.log_level = wp.LOG_WARNING
     from ..device import resolve_device
+    from ..io.cli import start_warp
     from ..gecko.spatula import SpatulaParams
     from .spec import load_batch_fn
 
     t0 = time.perf_counter()
+    start_warp()  # quiet: no banner, no CUDA-driver warning on a machine without a GPU
     dev = resolve_device(device)
     copies = [SpatulaParams(**{**p, "transition": tuple(p.get("transition", SpatulaParams.transition))})
               for p in params]
@@ -112,7 +111,7 @@ def _run_dask(spec, todo, device, finish, dask_local, scheduler) -> dict:
     from distributed import Client, LocalCluster, as_completed
 
     cluster = LocalCluster(n_workers=dask_local, threads_per_worker=1, processes=True,
-                           dashboard_address=None) if dask_local else None
+                           dashboard_address=":0") if dask_local else None
     errors = {}
     try:
         try:
