@@ -191,3 +191,16 @@ def test_a_large_table_is_also_written_as_parquet(tmp_path):
     assert write_table(rows, tmp_path / "big") == ["big.csv", "big.parquet"]
     back = pq.read_table(tmp_path / "big.parquet").to_pylist()
     assert back == rows  # failed rows keep their empty results (null)
+
+
+@pytest.mark.parametrize("overrides, match", [({"n_pad": 0}, "n_pad"), ({"glue": 1}, "unknown spatula setting"),
+                                              ({"du": -1.0}, "du"), ({"solver": "euler"}, "solver"),
+                                              ({"newton_first": -1}, "newton_first")])
+def test_run_batch_refuses_bad_settings_before_any_work(overrides, match):
+    from warpgecko.gecko.presets import spatula_settings
+    from warpgecko.gecko.spatula import SpatulaParams
+    from warpgecko.gecko.spatula_batch import run_batch
+
+    with pytest.raises(ValueError, match=match):
+        run_batch([SpatulaParams()], "fast", device="cpu", progress=False, **overrides)
+    assert spatula_settings("fast", n_pad=40, du=5)["n_pad"] == 40  # good overrides replace the preset's
