@@ -20,6 +20,10 @@ QUANTITIES = (("P_max_nN", "P_max (nN)"), ("u_release_nm", "release displacement
 MAX_LINES = 8
 
 
+def _settings(spec) -> str:
+    return f"{spec.accuracy} preset" + "".join(f", {k} {v}" for k, v in spec.overrides.items())
+
+
 def parameter_figure(spec, rows, p: str, path) -> None:
     """P_max, release displacement and H_sp against parameter ``p``: one line per combination of
     the other varied parameters (grid, up to ``MAX_LINES``), else points; failed variants as red
@@ -41,7 +45,7 @@ def parameter_figure(spec, rows, p: str, path) -> None:
             ax.plot([r[p] for r in ok], [r[key] for r in ok], "o", ms=3, alpha=0.6)
         ref = paper.SPATULA.get(key)
         if ref:
-            ax.axhline(ref, color="k", ls=":", lw=1, label=f"paper {ref}")
+            ax.axhline(ref, color="k", ls=":", lw=1, label=f"paper {ref} (its spatula, table 2)")
         if bad:
             lo, hi = ax.get_ylim()
             ax.plot([r[p] for r in bad], [lo] * len(bad), "x", color="tab:red", ms=8, clip_on=False,
@@ -53,7 +57,8 @@ def parameter_figure(spec, rows, p: str, path) -> None:
     handles, labels = axes[0].get_legend_handles_labels()
     if labels:
         axes[0].legend(fontsize=7)
-    fig.suptitle(f"spatula {spec.kind} study: {len(ok)} of {len(rows)} variants ok, against {p}")
+    fig.suptitle(f"spatula {spec.kind} study: {len(ok)} of {len(rows)} variants ok, against {p} "
+                 f"({_settings(spec)})")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -95,7 +100,7 @@ def distribution_figure(spec, rows, laws: list[dict], path) -> None:
     d.set_ylabel("P (nN), attached branch A-B-C of the tip law")
     d.set_title(f"fitted tip laws ({min(len(laws), 40)} of {len(laws)})", fontsize=9)
     d.grid(alpha=0.3)
-    cv = ", ".join(f"{k} {v:g}" for k, v in spec.random["cv"].items())
+    cv = ", ".join(f"{k} {v:g}" for k, v in spec.random["cv"].items()) + f"; {_settings(spec)}"
     fig.suptitle(f"random spatula study: {len(P)} of {len(rows)} variants ok (coefficients of variation: {cv}); "
                  f"P_max {P.mean():.3g} ± {P.std(ddof=1) if len(P) > 1 else 0:.2g} nN")
     fig.tight_layout()
