@@ -18,7 +18,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 SCRIPTS = ("spatula_pulloff.py", "seta_pulloff.py", "bench_relaxation.py", "accuracy_vs_time.py",
-           "cantilever_demo.py", "pyelastica_reference.py", "convergence_study.py", "bench_spatula_batch.py")
+           "cantilever_demo.py", "pyelastica_reference.py", "convergence_study.py", "bench_spatula_batch.py",
+           "spatula_study.py")
 LAW = ROOT / "tests" / "data" / "spatula_pulloff_paper.json"
 
 
@@ -51,7 +52,9 @@ BAD = {
     "seta_pulloff.py": [["--du", "0"], ["--u-max", "-1"], ["--n-per-branch", "0"], ["--tol", "inf"],
                         ["--spatula-n-pad", "2.5"], ["--solver", "euler"], ["--device", "cuda:x"],
                         ["--spatula", "/nonexistent/spatula"], ["--record", "x.txt"], ["--newton-first", "2.5"],
-                        ["--spatula-param", "glue=1"], ["--spatula-accuracy", "perfect"]],
+                        ["--spatula-param", "glue=1"], ["--spatula-accuracy", "perfect"],
+                        ["--tip-variability", "/nonexistent/study"], ["--tip-seed", "-1"],
+                        ["--tip-variability", str(LAW.parent), "--spatula-param", "E=3"]],
     "bench_relaxation.py": [["--nodes", "336,0"], ["--batch", "0"], ["--methods", "kinetic,leapfrog"],
                             ["--tol", "-1e-8"], ["--max-solve-s", "0"], ["--device", "gpu"]],
     "accuracy_vs_time.py": [["--meshes", "75,-1"], ["--tols", "1e-3,0"], ["--tol-mesh", "0"], ["--du", "0"],
@@ -59,6 +62,12 @@ BAD = {
                             ["--reference-mesh", "-5"], ["--device", "tpu"], ["--reference-from", "/nonexistent.json"]],
     "cantilever_demo.py": [["--elements", "0"], ["--load", "-5"], ["--device", "tpu"]],
     "convergence_study.py": [["--cases", "slender,glass"], ["--device", "tpu"]],
+    "spatula_study.py": [["--batch", "0"], ["--vary", "alpha_sp=30:95:3"], ["--vary", "stiffness=1,2"],
+                         ["--vary", "E=1:2"], ["--random", "0"], ["--random", "4"], ["--cv", "E=0.1"],
+                         ["--random", "4", "--cv", "E=-0.1"], ["--dask-local", "0"], ["--scheduler", "http://h:1"],
+                         ["--param", "E=-2", "--vary", "alpha_sp=30,60"], ["--accuracy", "perfect"],
+                         ["--device", "tpu"], ["--batch-fn", "nowhere:run", "--vary", "E=1,2"],
+                         ["--n-pad", "0"], ["--du", "-1"]],
     "pyelastica_reference.py": [["--elements", "0"], ["--load", "-1"], ["--tol", "0"], ["--max-wall-s", "nan"]],
     "bench_spatula_batch.py": [["--sizes", "1,0"], ["--accuracy", "perfect"], ["--n-pad", "0"], ["--du", "-1"],
                                ["--cv", "-0.1"], ["--device", "tpu"]],

@@ -21,29 +21,10 @@ from types import SimpleNamespace
 
 from ..progress import Progress
 from ..solvers.route import route_settings, solver_route
-from ..validation import positive, positive_int
-from .presets import SPATULA, spatula_preset
+from .presets import spatula_settings
 from .spatula import SpatulaParams, build_spatula
 from .spatula_pulloff import COPY_FAILURES, CopyProtocol, config_for, drive, summary
 from .tip_law import TipLaw
-
-
-def _settings(accuracy: str, overrides: dict) -> dict:
-    """The preset ``accuracy`` with ``overrides`` (any of its keys); ValueError naming an unknown
-    key or a value out of range."""
-    s = dict(spatula_preset(accuracy), accuracy=accuracy)
-    bad = sorted(set(overrides) - set(SPATULA[accuracy]))
-    if bad:
-        raise ValueError(f"unknown spatula setting(s) {', '.join(bad)}; known: {', '.join(SPATULA[accuracy])}")
-    for k, v in overrides.items():
-        if k in ("n_pad", "n_shaft"):
-            positive_int(k, v)
-        elif k in ("du", "tol"):
-            positive(f"{k} (nm)" if k == "du" else k, v)
-        elif k in ("newton_first", "max_newton_iter"):
-            positive_int(k, v, 0)
-    s.update(overrides)
-    return s
 
 
 def run_batch(params: list[SpatulaParams], accuracy: str = "fast", device=None, progress=True,
@@ -53,7 +34,7 @@ def run_batch(params: list[SpatulaParams], accuracy: str = "fast", device=None, 
     ``solver``, ``method``, ``tol``, ``tangent``, ``newton_first``, ``max_newton_iter``), on
     ``device``; one dict per copy, in the order of ``params`` (module docstring). Each copy takes
     the mesh of the settings, whatever its own. ValueError before any work for bad settings."""
-    settings = _settings(accuracy, overrides)
+    settings = spatula_settings(accuracy, **overrides)
     if not isinstance(params, (list, tuple)) or not params or not all(isinstance(p, SpatulaParams) for p in params):
         raise ValueError("params must be a non-empty list of SpatulaParams")
     copies = [p.with_(n_pad=settings["n_pad"], n_shaft=settings["n_shaft"]) for p in params]
