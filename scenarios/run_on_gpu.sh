@@ -4,15 +4,16 @@
 # prepare-warp-wheel.sh) and tqdm's wheel travels in .whl/extra/. Every part is time-bounded; results
 # accumulate in /tmp/results and are packed into $OUT/results.tgz after each part, so that a call
 # cut short still returns what it finished.
-#   bash scenarios/run_on_gpu.sh mini|agree|bench|spatula|seta|accuracy
+#   bash scenarios/run_on_gpu.sh mini|agree|bench|spatula|seta|batch|accuracy
 # mini:    the CPU/GPU agreement of the cantilever and the tree, the 336-node throughput
 # agree:   CPU/GPU agreement (cantilever, tree, the fast spatula curve, the stiff seta at 2 elements
 #          per branch; CPU runs in the background), then the relaxation throughput with kernel times
 # bench:   the full relaxation benchmark (336 and 2000 nodes, batch 1 and 1024, three methods)
 # spatula: the spatula curve on the GPU, relaxation alone and the Newton route, fast and default
 # seta:    the stiff and the soft seta on the GPU (tip law from docs/results/spatula_paper_300)
+# batch:   the batched spatula pull-off (bench_spatula_batch.py), B = 1, 16, 256 variants, fast preset
 set -uo pipefail
-stage=${1:?stage: mini, agree, bench, spatula, seta or accuracy}
+stage=${1:?stage: mini, agree, bench, spatula, seta, batch or accuracy}
 out=${OUT:-/tmp/gpu-out}
 keep=/tmp/results
 export PYTHONPATH=/tmp/site PYTHONUNBUFFERED=1
@@ -67,6 +68,9 @@ case $stage in
       --device cuda --quiet
     part 360 seta_soft_gpu python3 scenarios/seta_pulloff.py --soft --out "$keep/seta_soft_gpu" \
       --spatula $spatula_law --device cuda --quiet ;;
+  batch)
+    part 560 bench_batch_gpu python3 scenarios/bench_spatula_batch.py --out "$keep/bench_batch_gpu" --sizes 1,16,256 \
+      --device cuda --quiet ;;
   accuracy)
     part 560 accuracy python3 scenarios/accuracy_vs_time.py --out "$keep/accuracy" --device cuda --quiet ;;
   *) echo "unknown stage $stage" >&2; exit 2 ;;
