@@ -10,6 +10,16 @@ iteration ``slot`` writes slot, reads the two completed slots before it and clea
 whole iteration is one launch and needs no host synchronization. Decisions that need a completed
 reduction (a kinetic-energy peak, the damping coefficient) lag by one iteration.
 
+The stepping kernels (``kinetic_step``, ``viscous_step``, ``fire_reduce``) are launched tiled
+(``wp.launch_tiled``, ``block_dim`` threads per block, DOF ``tid = block * block_dim + lane``) and
+reduce their per-copy contributions inside each block first (``reduce_to_slots``): per block one
+atomic per quantity goes to the first and one to the last copy the block spans, and only copies
+lying wholly inside one block (smaller than a block) take per-DOF atomics. Per-DOF atomics onto
+one per-copy address serialize on a GPU (a float64 ``atomic_max`` is a compare-and-swap loop,
+``atomic_add`` native but same-address); the block reduction removes that contention and keeps
+one launch per iteration. Every thread of a block reaches the reduction (no early return). A
+block of one thread (the CPU) adds its DOF's values directly, in DOF order as before.
+
 Convergence measures (``dof_measures``, the one definition the in-loop check, the host check on
 the returned state and Newton share, through ``residual_measures``): per free node or frame i with
 generalized force g_i (nN, aJ),
@@ -23,7 +33,7 @@ the fictitious mass m_i and the mass factor c = safety dt^2/4, and s_i = 1 for n
 length l (nm) for frames: e_i is the displacement (nm, or rotation x l) that would balance g_i
 against the DOF's own stiffness, relative to L_s. Per copy the largest of each goes into the slots
 and is compared with (tol_force, tol_disp). A non-finite force propagates into the copy's sums,
-which are checked once per iteration per copy.
+which are checked once per iteration per copy (the maxima, fmax-like, pass a NaN over).
 Forces f, tau are consumed: after use each is reset to the state-independent part f_const.
 """
 
@@ -41,6 +51,8 @@ def relaxation(dtype) -> SimpleNamespace:
     t = types(dtype)
     vec3, quat = t.vec3, t.quat
     vec2 = wp.types.vector(2, dtype)
+    vec4 = wp.types.vector(4, dtype)
+    vec8 = wp.types.vector(8, dtype)
     spin = rotations(dtype).spin
     kernel = wp.kernel(enable_backward=False, module=module_name(__name__, dtype))
 
@@ -134,11 +146,71 @@ def relaxation(dtype) -> SimpleNamespace:
         return a * d.inv_moment_scale, a * d.frame_length[k] * c / d.frame_mass[k] * d.inv_length_scale
 
     @wp.func
-    def measure(d: Dofs, s: Slots, slot: int, b: int, tid: int, g: vec3):
-        """Both convergence measures of DOF ``tid`` into the copy's slot."""
-        r, e = dof_measures(d, tid, g)
-        wp.atomic_max(s.res, slot, b, r)
-        wp.atomic_max(s.disp, slot, b, e)
+    def dof_copy(d: Dofs, tid: int):
+        """Copy of DOF ``tid`` (a node below n_nodes, else a frame); -1 past the last DOF."""
+        if tid < d.n_nodes:
+            return d.node_copy[tid]
+        k = tid - d.n_nodes
+        if k < d.frame_copy.shape[0]:
+            return d.frame_copy[k]
+        return -1
+
+    @wp.func
+    def add_to_slots(s: Slots, slot: int, b: int, r: dtype, e: dtype, sums: vec4):
+        """Measures (maxima, >= 0) and sums (ke, aux0, aux1, aux2) into copy b's slot; zeros are
+        skipped (a slot starts at +0, so adding or taking the maximum with a zero changes nothing)."""
+        if r > dtype(0.0):
+            wp.atomic_max(s.res, slot, b, r)
+        if e > dtype(0.0):
+            wp.atomic_max(s.disp, slot, b, e)
+        if sums[0] != dtype(0.0):
+            wp.atomic_add(s.ke, slot, b, sums[0])
+        if sums[1] != dtype(0.0):
+            wp.atomic_add(s.aux0, slot, b, sums[1])
+        if sums[2] != dtype(0.0):
+            wp.atomic_add(s.aux1, slot, b, sums[2])
+        if sums[3] != dtype(0.0):
+            wp.atomic_add(s.aux2, slot, b, sums[3])
+
+    @wp.func
+    def reduce_to_slots(d: Dofs, s: Slots, slot: int, block: int, lane: int, b: int, r: dtype, e: dtype,
+                        sums: vec4):
+        """Per-copy reduction of one block's contributions (module docstring); every thread of the
+        block calls it. b: the thread's copy, -1 where the DOF contributes nothing (past the last
+        DOF, fixed, or its copy stopped); r, e: its measures; sums: its (ke, aux0, aux1, aux2).
+        The block's first and last copies are reduced in the block (maxima and sums of their own
+        DOFs only, a copy's values never mix with another copy's), one thread adds them; a copy
+        strictly between them adds its DOFs one by one. A block of one thread (the CPU) adds its
+        DOF's values directly (uniform over the block, so no tile operation is skipped by part of a
+        block)."""
+        if wp.block_dim() == 1:
+            if b >= 0:
+                add_to_slots(s, slot, b, r, e, sums)
+            return
+        n = d.n_nodes + d.frame_copy.shape[0]
+        first = block * wp.block_dim()
+        lo = dof_copy(d, first)
+        hi = dof_copy(d, wp.min(first + wp.block_dim(), n) - 1)
+        in_lo = b >= 0 and b == lo
+        in_hi = b >= 0 and b == hi and hi != lo
+        zero = dtype(0.0)
+        mx = vec4()
+        sm = vec8()
+        if in_lo:
+            mx = vec4(r, e, zero, zero)
+            sm = vec8(sums[0], sums[1], sums[2], sums[3], zero, zero, zero, zero)
+        if in_hi:
+            mx = vec4(zero, zero, r, e)
+            sm = vec8(zero, zero, zero, zero, sums[0], sums[1], sums[2], sums[3])
+        if b >= 0 and not in_lo and not in_hi:
+            add_to_slots(s, slot, b, r, e, sums)
+        m = wp.tile_reduce(wp.max, wp.tile(mx, preserve_type=True))[0]
+        t = wp.tile_sum(wp.tile(sm, preserve_type=True))[0]
+        if lane == 0:
+            if lo >= 0:
+                add_to_slots(s, slot, lo, m[0], m[1], vec4(t[0], t[1], t[2], t[3]))
+            if hi >= 0 and hi != lo:
+                add_to_slots(s, slot, hi, m[2], m[3], vec4(t[4], t[5], t[6], t[7]))
 
     @kernel
     def residual_measures(d: Dofs, f: wp.array(dtype=vec3), tau: wp.array(dtype=vec3),
@@ -181,11 +253,17 @@ def relaxation(dtype) -> SimpleNamespace:
                      tau: wp.array(dtype=vec3), tau_const: wp.array(dtype=vec3)):
         """Central-difference step with kinetic damping: after a KE peak the motion restarts from rest
         (half first step, as the central-difference start requires). A copy whose previous iterate
-        met the tolerances is taken back to it and stops (``copy_status``)."""
-        tid = wp.tid()
+        met the tolerances is taken back to it and stops (``copy_status``). Launched tiled; every
+        thread reaches the block reduction (no early return)."""
+        block, lane = wp.tid()
+        tid = block * wp.block_dim() + lane
         clear_next(d, s, tid, slot)
         prev = (slot + 3) % 4
         prev2 = (slot + 2) % 4
+        mine = int(-1)  # the copy this DOF's measures and kinetic energy go to
+        r = dtype(0.0)
+        e = dtype(0.0)
+        ke = dtype(0.0)
         if tid < d.n_nodes:
             i = tid
             g = f[i]
@@ -196,20 +274,21 @@ def relaxation(dtype) -> SimpleNamespace:
                 if status != 0:
                     x[i] = xb
                     v[i] = vec3()
-                    return
-                measure(d, s, slot, b, i, g)
-                vi = v[i]
-                h = dt
-                if s.ke[prev, b] < s.ke[prev2, b] and s.flag[prev, b] == 0:
-                    vi = vec3()  # restart from rest: v(1/2) = dt/2 M^-1 g
-                    h = dtype(0.5) * dt
-                    s.flag[slot, b] = 1
-                m = d.node_mass[i]
-                vi = vi + g * (h / m)
-                x[i] = x[i] + vi * dt
-                v[i] = vi
-                wp.atomic_add(s.ke, slot, b, dtype(0.5) * m * wp.dot(vi, vi))
-        else:
+                else:
+                    mine = b
+                    r, e = dof_measures(d, i, g)
+                    vi = v[i]
+                    h = dt
+                    if s.ke[prev, b] < s.ke[prev2, b] and s.flag[prev, b] == 0:
+                        vi = vec3()  # restart from rest: v(1/2) = dt/2 M^-1 g
+                        h = dtype(0.5) * dt
+                        s.flag[slot, b] = 1
+                    m = d.node_mass[i]
+                    vi = vi + g * (h / m)
+                    x[i] = x[i] + vi * dt
+                    v[i] = vi
+                    ke = dtype(0.5) * m * wp.dot(vi, vi)
+        elif tid < d.n_nodes + d.frame_copy.shape[0]:
             k = tid - d.n_nodes
             g = tau[k]
             tau[k] = tau_const[k]
@@ -220,19 +299,21 @@ def relaxation(dtype) -> SimpleNamespace:
                     if status == 2:
                         q[k] = spin(q[k], w[k], -dt)
                     w[k] = vec3()
-                    return
-                measure(d, s, slot, b, tid, g)
-                wk = w[k]
-                h = dt
-                if s.ke[prev, b] < s.ke[prev2, b] and s.flag[prev, b] == 0:
-                    wk = vec3()  # restart from rest: v(1/2) = dt/2 M^-1 g
-                    h = dtype(0.5) * dt
-                    s.flag[slot, b] = 1
-                m = d.frame_mass[k]
-                wk = wk + g * (h / m)
-                q[k] = spin(q[k], wk, dt)
-                w[k] = wk
-                wp.atomic_add(s.ke, slot, b, dtype(0.5) * m * wp.dot(wk, wk))
+                else:
+                    mine = b
+                    r, e = dof_measures(d, tid, g)
+                    wk = w[k]
+                    h = dt
+                    if s.ke[prev, b] < s.ke[prev2, b] and s.flag[prev, b] == 0:
+                        wk = vec3()  # restart from rest: v(1/2) = dt/2 M^-1 g
+                        h = dtype(0.5) * dt
+                        s.flag[slot, b] = 1
+                    m = d.frame_mass[k]
+                    wk = wk + g * (h / m)
+                    q[k] = spin(q[k], wk, dt)
+                    w[k] = wk
+                    ke = dtype(0.5) * m * wp.dot(wk, wk)
+        reduce_to_slots(d, s, slot, block, lane, mine, r, e, vec4(ke, dtype(0.0), dtype(0.0), dtype(0.0)))
 
     @wp.func
     def viscous_factors(s: Slots, b: int, prev: int, dt: dtype):
@@ -255,10 +336,17 @@ def relaxation(dtype) -> SimpleNamespace:
                      tau_const: wp.array(dtype=vec3), tau_prev: wp.array(dtype=vec3)):
         """Central-difference step with viscous damping tuned to the lowest mode (Rayleigh quotient
         omega^2 = -dx.df / (dx.M dx) of the previous step). A copy whose previous iterate met the
-        tolerances is taken back to it and stops (``copy_status``)."""
-        tid = wp.tid()
+        tolerances is taken back to it and stops (``copy_status``). Launched tiled; every thread
+        reaches the block reduction (no early return)."""
+        block, lane = wp.tid()
+        tid = block * wp.block_dim() + lane
         clear_next(d, s, tid, slot)
         prev = (slot + 3) % 4
+        mine = int(-1)  # the copy this DOF's measures and Rayleigh sums go to
+        r = dtype(0.0)
+        e = dtype(0.0)
+        num = dtype(0.0)
+        den = dtype(0.0)
         if tid < d.n_nodes:
             i = tid
             g = f[i]
@@ -269,18 +357,19 @@ def relaxation(dtype) -> SimpleNamespace:
                 if status != 0:
                     x[i] = xb
                     v[i] = vec3()
-                    return
-                measure(d, s, slot, b, i, g)
-                m = d.node_mass[i]
-                vi = v[i]
-                wp.atomic_add(s.aux0, slot, b, -wp.dot(vi, g - f_prev[i]) / dt)
-                wp.atomic_add(s.aux1, slot, b, m * wp.dot(vi, vi))
-                f_prev[i] = g
-                a, c = viscous_factors(s, b, prev, dt)
-                vi = vi * a + g * (c / m)
-                x[i] = x[i] + vi * dt
-                v[i] = vi
-        else:
+                else:
+                    mine = b
+                    r, e = dof_measures(d, i, g)
+                    m = d.node_mass[i]
+                    vi = v[i]
+                    num = -wp.dot(vi, g - f_prev[i]) / dt
+                    den = m * wp.dot(vi, vi)
+                    f_prev[i] = g
+                    a, c = viscous_factors(s, b, prev, dt)
+                    vi = vi * a + g * (c / m)
+                    x[i] = x[i] + vi * dt
+                    v[i] = vi
+        elif tid < d.n_nodes + d.frame_copy.shape[0]:
             k = tid - d.n_nodes
             g = tau[k]
             tau[k] = tau_const[k]
@@ -291,17 +380,19 @@ def relaxation(dtype) -> SimpleNamespace:
                     if status == 2:
                         q[k] = spin(q[k], w[k], -dt)
                     w[k] = vec3()
-                    return
-                measure(d, s, slot, b, tid, g)
-                m = d.frame_mass[k]
-                wk = w[k]
-                wp.atomic_add(s.aux0, slot, b, -wp.dot(wk, g - tau_prev[k]) / dt)
-                wp.atomic_add(s.aux1, slot, b, m * wp.dot(wk, wk))
-                tau_prev[k] = g
-                a, c = viscous_factors(s, b, prev, dt)
-                wk = wk * a + g * (c / m)
-                q[k] = spin(q[k], wk, dt)
-                w[k] = wk
+                else:
+                    mine = b
+                    r, e = dof_measures(d, tid, g)
+                    m = d.frame_mass[k]
+                    wk = w[k]
+                    num = -wp.dot(wk, g - tau_prev[k]) / dt
+                    den = m * wp.dot(wk, wk)
+                    tau_prev[k] = g
+                    a, c = viscous_factors(s, b, prev, dt)
+                    wk = wk * a + g * (c / m)
+                    q[k] = spin(q[k], wk, dt)
+                    w[k] = wk
+        reduce_to_slots(d, s, slot, block, lane, mine, r, e, vec4(dtype(0.0), num, den, dtype(0.0)))
 
     # ---------------------------------------------------------------- FIRE 2.0 (Guenole et al. 2020)
     @wp.struct
@@ -322,28 +413,30 @@ def relaxation(dtype) -> SimpleNamespace:
     def fire_reduce(d: Dofs, s: Slots, slot: int,
                     v: wp.array(dtype=vec3), f: wp.array(dtype=vec3),
                     w: wp.array(dtype=vec3), tau: wp.array(dtype=vec3)):
-        """Per copy: P = F.v, |F|^2/m, m|v|^2 (mass-weighted norms) and the residual."""
-        tid = wp.tid()
+        """Per copy: P = F.v, |F|^2/m, m|v|^2 (mass-weighted norms) and the residual. Launched tiled."""
+        block, lane = wp.tid()
+        tid = block * wp.block_dim() + lane
         clear_next(d, s, tid, slot)
+        mine = int(-1)
+        r = dtype(0.0)
+        e = dtype(0.0)
+        sums = vec4()
         if tid < d.n_nodes:
             if d.node_free[tid] != 0 and copy_status(s, slot, d.node_copy[tid]) == 0:
-                b = d.node_copy[tid]
+                mine = d.node_copy[tid]
                 g = f[tid]
-                measure(d, s, slot, b, tid, g)
+                r, e = dof_measures(d, tid, g)
                 m = d.node_mass[tid]
-                wp.atomic_add(s.aux0, slot, b, wp.dot(g, v[tid]))
-                wp.atomic_add(s.aux1, slot, b, wp.dot(g, g) / m)
-                wp.atomic_add(s.aux2, slot, b, m * wp.dot(v[tid], v[tid]))
-        else:
+                sums = vec4(dtype(0.0), wp.dot(g, v[tid]), wp.dot(g, g) / m, m * wp.dot(v[tid], v[tid]))
+        elif tid < d.n_nodes + d.frame_copy.shape[0]:
             k = tid - d.n_nodes
             if d.frame_free[k] != 0 and copy_status(s, slot, d.frame_copy[k]) == 0:
-                b = d.frame_copy[k]
+                mine = d.frame_copy[k]
                 g = tau[k]
-                measure(d, s, slot, b, tid, g)
+                r, e = dof_measures(d, tid, g)
                 m = d.frame_mass[k]
-                wp.atomic_add(s.aux0, slot, b, wp.dot(g, w[k]))
-                wp.atomic_add(s.aux1, slot, b, wp.dot(g, g) / m)
-                wp.atomic_add(s.aux2, slot, b, m * wp.dot(w[k], w[k]))
+                sums = vec4(dtype(0.0), wp.dot(g, w[k]), wp.dot(g, g) / m, m * wp.dot(w[k], w[k]))
+        reduce_to_slots(d, s, slot, block, lane, mine, r, e, sums)
 
     @kernel
     def fire_control(s: Slots, fs: Fire, slot: int):

@@ -10,8 +10,11 @@ Pseudo-dynamics M a = g(q) with fictitious masses from a Gershgorin bound of the
 
 The iteration loop is captured once in a Warp graph with a device-side loop condition
 (``wp.capture_while``; on a GPU a CUDA conditional graph), so the host synchronizes only once per
-chunk of iterations. A chunk ends after ``chunk`` iterations or when every copy meets the stopping
-rule of ``solvers.convergence`` in the loop:
+chunk of iterations. The stepping kernels are launched tiled, ``block_dim`` threads per block
+(``REDUCE_BLOCK`` on a GPU, 1 on the CPU), and reduce their per-copy measures and sums per block
+before one atomic per block and copy (``kernels.relaxation``): per-DOF atomics onto one per-copy
+address serialized on a GPU. A chunk ends after ``chunk`` iterations or when every copy meets
+the stopping rule of ``solvers.convergence`` in the loop:
 
     max_i |g_i| / F_s (or F_s L_s) <= tol    and    max_i |g_i| s_i / (k_i L_s) <= disp_tol,
 
@@ -55,6 +58,7 @@ METHODS = ("kinetic", "viscous", "fire")
 _BODY = 4  # iterations per loop body (one per reduction slot)
 STALL_RATIO = 10.0  # stagnation is judged within this factor of the tolerances
 SMOOTH = 0.25  # rms deviation of ln p from its trend below which a decay counts as steady
+REDUCE_BLOCK = 128  # threads per block of the stepping kernels on a GPU (their per-block reductions)
 
 
 class Relaxation:
@@ -89,6 +93,11 @@ class Relaxation:
         # the Gershgorin masses bound lambda_max by 4/safety, hence dt_max = sqrt(safety/2).
         self.fire_dt_max = float(fire_dt_max) if fire_dt_max else float(np.sqrt(self.mass_safety / 2.0))
         self.fire_dt_start = 0.5 * self.fire_dt_max
+        # threads per block of the stepping kernels, whose per-copy sums and maxima are reduced in
+        # the block before one atomic per copy (kernels.relaxation): a block on a GPU, one thread on
+        # the CPU (where the reduction is the plain per-DOF accumulation in DOF order); set it
+        # before the first solve, which captures the loop
+        self.block_dim = 1 if wp.get_device(scene.model.device).is_cpu else REDUCE_BLOCK
         self._graph = None
         self._setup()
 
@@ -142,15 +151,17 @@ class Relaxation:
             e.apply(st, self.ctl, self.f, self.tau)
         n = m.n_nodes + m.n_frames
         one = m.dtype(1.0)
+        bd = self.block_dim
+        tiled = dict(dim=[-(-n // bd)], block_dim=bd, device=dev)  # the reductions go per block (module docstring)
         if self.method == "kinetic":
-            wp.launch(K.kinetic_step, dim=n, device=dev, inputs=[self.dofs, self.slots, slot, one, st.x, st.v, self.f,
-                                                                  self.f_const, st.q, st.w, self.tau, self.tau_const])
+            wp.launch_tiled(K.kinetic_step, **tiled, inputs=[self.dofs, self.slots, slot, one, st.x, st.v, self.f,
+                                                             self.f_const, st.q, st.w, self.tau, self.tau_const])
         elif self.method == "viscous":
-            wp.launch(K.viscous_step, dim=n, device=dev,
-                      inputs=[self.dofs, self.slots, slot, one, st.x, st.v, self.f, self.f_const, self.f_prev,
-                              st.q, st.w, self.tau, self.tau_const, self.tau_prev])
+            wp.launch_tiled(K.viscous_step, **tiled,
+                            inputs=[self.dofs, self.slots, slot, one, st.x, st.v, self.f, self.f_const, self.f_prev,
+                                    st.q, st.w, self.tau, self.tau_const, self.tau_prev])
         else:
-            wp.launch(K.fire_reduce, dim=n, device=dev, inputs=[self.dofs, self.slots, slot, st.v, self.f, st.w, self.tau])
+            wp.launch_tiled(K.fire_reduce, **tiled, inputs=[self.dofs, self.slots, slot, st.v, self.f, st.w, self.tau])
             wp.launch(K.fire_control, dim=m.n_copies, device=dev, inputs=[self.slots, self.fire, slot])
             wp.launch(K.fire_update, dim=n, device=dev, inputs=[self.dofs, self.slots, slot, self.fire, st.x, st.v, self.f,
                                                                  self.f_const, st.q, st.w, self.tau, self.tau_const])
