@@ -246,6 +246,21 @@ def relaxation(dtype) -> SimpleNamespace:
             return status, x - v * dt
         return status, x
 
+    @wp.func
+    def kinetic_velocity(s: Slots, slot: int, b: int, v: vec3, g: vec3, m: dtype, dt: dtype):
+        """The velocity after the step of a DOF of copy b (mass m, generalized force g, velocity v):
+        after a kinetic-energy peak the motion restarts from rest with a half first step,
+        v(1/2) = dt/2 M^-1 g (flagged in the slot)."""
+        prev = (slot + 3) % 4
+        prev2 = (slot + 2) % 4
+        vi = v
+        h = dt
+        if s.ke[prev, b] < s.ke[prev2, b] and s.flag[prev, b] == 0:
+            vi = vec3()
+            h = dtype(0.5) * dt
+            s.flag[slot, b] = 1
+        return vi + g * (h / m)
+
     @kernel
     def kinetic_step(d: Dofs, s: Slots, slot: int, dt: dtype,
                      x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), f: wp.array(dtype=vec3),
@@ -258,8 +273,6 @@ def relaxation(dtype) -> SimpleNamespace:
         block, lane = wp.tid()
         tid = block * wp.block_dim() + lane
         clear_next(d, s, tid, slot)
-        prev = (slot + 3) % 4
-        prev2 = (slot + 2) % 4
         mine = int(-1)  # the copy this DOF's measures and kinetic energy go to
         r = dtype(0.0)
         e = dtype(0.0)
@@ -277,14 +290,8 @@ def relaxation(dtype) -> SimpleNamespace:
                 else:
                     mine = b
                     r, e = dof_measures(d, i, g)
-                    vi = v[i]
-                    h = dt
-                    if s.ke[prev, b] < s.ke[prev2, b] and s.flag[prev, b] == 0:
-                        vi = vec3()  # restart from rest: v(1/2) = dt/2 M^-1 g
-                        h = dtype(0.5) * dt
-                        s.flag[slot, b] = 1
                     m = d.node_mass[i]
-                    vi = vi + g * (h / m)
+                    vi = kinetic_velocity(s, slot, b, v[i], g, m, dt)
                     x[i] = x[i] + vi * dt
                     v[i] = vi
                     ke = dtype(0.5) * m * wp.dot(vi, vi)
@@ -302,14 +309,8 @@ def relaxation(dtype) -> SimpleNamespace:
                 else:
                     mine = b
                     r, e = dof_measures(d, tid, g)
-                    wk = w[k]
-                    h = dt
-                    if s.ke[prev, b] < s.ke[prev2, b] and s.flag[prev, b] == 0:
-                        wk = vec3()  # restart from rest: v(1/2) = dt/2 M^-1 g
-                        h = dtype(0.5) * dt
-                        s.flag[slot, b] = 1
                     m = d.frame_mass[k]
-                    wk = wk + g * (h / m)
+                    wk = kinetic_velocity(s, slot, b, w[k], g, m, dt)
                     q[k] = spin(q[k], wk, dt)
                     w[k] = wk
                     ke = dtype(0.5) * m * wp.dot(wk, wk)
@@ -327,6 +328,15 @@ def relaxation(dtype) -> SimpleNamespace:
             if om2 > dtype(0.0):
                 c = wp.min(dtype(2.0) * wp.sqrt(om2) * dt, dtype(1.9))
         return (dtype(2.0) - c) / (dtype(2.0) + c), dtype(2.0) * dt / (dtype(2.0) + c)
+
+    @wp.func
+    def viscous_velocity(s: Slots, b: int, prev: int, v: vec3, g: vec3, g_prev: vec3, m: dtype, dt: dtype):
+        """(velocity after the step, the DOF's terms of the Rayleigh quotient: -v.(g - g_prev)/dt and
+        m v.v) of a DOF of copy b with mass m, force g (g_prev: the step before) and velocity v."""
+        num = -wp.dot(v, g - g_prev) / dt
+        den = m * wp.dot(v, v)
+        a, c = viscous_factors(s, b, prev, dt)
+        return v * a + g * (c / m), num, den
 
     @kernel
     def viscous_step(d: Dofs, s: Slots, slot: int, dt: dtype,
@@ -360,13 +370,8 @@ def relaxation(dtype) -> SimpleNamespace:
                 else:
                     mine = b
                     r, e = dof_measures(d, i, g)
-                    m = d.node_mass[i]
-                    vi = v[i]
-                    num = -wp.dot(vi, g - f_prev[i]) / dt
-                    den = m * wp.dot(vi, vi)
+                    vi, num, den = viscous_velocity(s, b, prev, v[i], g, f_prev[i], d.node_mass[i], dt)
                     f_prev[i] = g
-                    a, c = viscous_factors(s, b, prev, dt)
-                    vi = vi * a + g * (c / m)
                     x[i] = x[i] + vi * dt
                     v[i] = vi
         elif tid < d.n_nodes + d.frame_copy.shape[0]:
@@ -383,13 +388,8 @@ def relaxation(dtype) -> SimpleNamespace:
                 else:
                     mine = b
                     r, e = dof_measures(d, tid, g)
-                    m = d.frame_mass[k]
-                    wk = w[k]
-                    num = -wp.dot(wk, g - tau_prev[k]) / dt
-                    den = m * wp.dot(wk, wk)
+                    wk, num, den = viscous_velocity(s, b, prev, w[k], g, tau_prev[k], d.frame_mass[k], dt)
                     tau_prev[k] = g
-                    a, c = viscous_factors(s, b, prev, dt)
-                    wk = wk * a + g * (c / m)
                     q[k] = spin(q[k], wk, dt)
                     w[k] = wk
         reduce_to_slots(d, s, slot, block, lane, mine, r, e, vec4(dtype(0.0), num, den, dtype(0.0)))
