@@ -197,3 +197,68 @@ def test_hysteresis_is_the_clamp_work_over_the_protocols_cycle(coarse_run):
     assert c["hysteresis_aJ"] > 0
     assert c["hysteresis_aJ"] == pytest.approx(c["protocol_cycle_work_aJ"], rel=2e-3)
     assert c["max_jump_off_barrier_aJ"] > 0 and c["max_jump_to_contact_barrier_aJ"] > 0
+
+
+# ---------------------------------------------------------------------- a release by a small movement
+def _drive_pull(fold_z: float, adhered_past: float, moved_past: float):
+    """``CopyProtocol.advance`` on the pull branch (with ``_releases``) against a scripted answer
+    per requested z, no solver: the spatula shifts by 0.1 nm per nm of clamp travel and, past
+    ``fold_z``, also by ``moved_past`` nm (less than the jump detector's limit, 10 |du| + 2 nm) while
+    its adhered length falls from 18 to ``adhered_past`` nm."""
+    from warpgecko.gecko.spatula_pulloff import CopyProtocol, PulloffConfig, Row
+
+    sp = build_spatula(SpatulaParams(n_pad=30, n_shaft=5), device="cpu")
+    x0 = sp.model.state().positions()
+    cfg = PulloffConfig(du=5.0)
+    proto = CopyProtocol(cfg, sp.params, sp.clamp_height0)
+
+    def answer(z: float) -> Row:
+        st = sp.model.state()
+        past = z > fold_z
+        st.x.assign(x0 + 0.1 * z + (moved_past if past else 0.0))
+        return Row(z, 1.0 if past else 6.5, "A-C", st, adhered_past if past else 18.0, 0.0, 0.2, 1, 0.0, "test")
+
+    gen = proto.advance([answer(0.0)], 30.0, cfg.du, "A-C", "jump-off", "C-E", on_jump=lambda: None,
+                        is_jump=proto._releases)
+    req = next(gen)
+    while True:
+        try:
+            row = answer(req.z)
+            row.branch = req.branch
+            req = gen.send(row)
+        except StopIteration as done:
+            return done.value
+
+
+def test_a_pull_step_that_peels_the_pad_is_the_jump_off_however_little_it_moved():
+    """Docs/model.md, protocol (2026-12-17): a stiff spatula (E = 2.31 GPa, 100 + 10 elements,
+    5 nm steps) peeled from 18 to 3 nm adhered in one step moving no node farther than 49.96 nm,
+    below the detector's 52 nm, so its pull went on under the full law to the end-on hold. A step
+    that loses adhered length and passes the jump-off test (at most half of it left) is a jump;
+    a smaller loss that moves little is the front peeling on, and no jump."""
+    rows, c = _drive_pull(fold_z=12.3, adhered_past=3.0, moved_past=20.0)
+    assert c is not None and rows[c + 1].branch == "jump-off"
+    assert rows[c].z == pytest.approx(12.3, abs=0.05) and rows[c].adhered == 18.0  # located like any jump
+    assert rows[c + 2].branch == "C-E" and rows[c + 2].adhered == 3.0
+    rows, c = _drive_pull(fold_z=12.3, adhered_past=12.0, moved_past=20.0)
+    assert c is None and not any(r.branch in ("jump-off", "front jump") for r in rows)
+
+
+def test_stiff_spatula_releases_where_its_pad_peels():
+    """The study's variant 0 (docs/results/study_random): E = 2.31 GPa on the 100 + 10 mesh with
+    5 nm steps and the Newton route. Before 2026-12-17 its jump-off went undetected, the pull held
+    the tip end-on and reported P_max = 211 nN at u = 329 nm; now the pad is released at
+    u = 180 nm (P_max 8.56 nN). 30-50 s on 2 busy cores (the pull only, no push back); the rule
+    itself: the test above, in a second."""
+    from warpgecko.gecko.presets import spatula_settings
+    from warpgecko.gecko.spatula_pulloff import Pulloff, PulloffConfig, summary
+    from warpgecko.solvers.route import route_settings, solver_route
+
+    p = SpatulaParams(A_H=0.10299366778992042, E=2.307701226569408, n_pad=100, n_shaft=10)
+    sp = build_spatula(p, device="cpu")
+    route = route_settings(spatula_settings("fast", n_pad=100, n_shaft=10, du=5.0))
+    res = Pulloff(sp, solver_route(sp.scene, **route), PulloffConfig(du=5.0, push_back=False), progress=False).run()
+    s = summary(res, sp)
+    assert 5.0 < s["P_max_nN"] < 12.0 and s["u_jump_off_nm"] < 200.0
+    assert res.rows[res.labels["C"]].adhered > 10.0  # released from the peeled pad, not from the tip corner
+    assert all(r.attraction == 0.0 for r in res.rows[res.labels["C"] + 2:res.labels["E"]])

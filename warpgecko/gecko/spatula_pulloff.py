@@ -25,8 +25,15 @@ there and counted past the fold (its settling on the far branch would only confi
 On the pull branch a jump is the jump-off only if, under the full law, it leaves at most
 ``jump_off_adhered_fraction`` of the adhered length; a smaller loss is the peel front advancing by a
 jump of about one element (a mesh coarser than the ~1 nm the front needs), recorded as a
-"front jump" marker, and the pull goes on. Every recorded row is a converged equilibrium of the
-solver that produced it.
+"front jump" marker, and the pull goes on. A pull step that loses adhered length and leaves at
+most that fraction of it is a jump too, however little it moved: a stiff spatula (E = 2.31 GPa,
+100 + 10 elements, 5 nm steps; 2026-12-17) peeled from 18 to 3 nm adhered in one step that moved
+no node farther than 49.96 nm, under the 52 nm limit, so the jump-off went undetected and the pull
+went on under the full law into the end-on hold (P "max" 211 nN at u = 329 nm); now it is located
+and released like any jump-off (u = 180 nm, P_max 8.56 nN). Any pull that peels the pad down to
+its tip corner passes such a step (the adhered length counts whole quadrature points), so the
+end-on hold is never reached with the attraction on. Every recorded row is a converged
+equilibrium of the solver that produced it.
 """
 from __future__ import annotations
 
@@ -251,7 +258,9 @@ class CopyProtocol:
         ``after``. ``stop(row)`` may end the walk early; ``on_jump()`` runs before the state after
         the jump is solved. ``is_jump(lo, past)``, if given, decides from the last stable row and the
         equilibrium past the jump under the unchanged law whether it is the jump sought; if not, the
-        pair is recorded with a "front jump" marker and the walk goes on along ``branch``.
+        pair is recorded with a "front jump" marker and the walk goes on along ``branch``. With
+        ``is_jump``, a step that loses adhered length and passes ``is_jump`` is a jump too, however
+        little it moved (``_jumped``'s limit): located and recorded like one.
         Returns (rows, index of the last stable row before the jump, or None)."""
         path = [rows[-1]]  # the branch's last rows, for the predictor
         for r in reversed(rows[-self.cfg.predictor_rows:-1]):
@@ -261,19 +270,24 @@ class CopyProtocol:
         last = path[-1]
         sgn = np.sign(z_to - last.z)
         jump_at = None
+
+        def jumps(a: Row, b: Row) -> bool:
+            # a jump moves the spatula (``_jumped``); with a jump test, a step that loses adhered
+            # length and passes it is one too, however little it moved (a stiff pad's release)
+            return self._jumped(a, b) or (is_jump is not None and b.adhered < a.adhered and is_jump(a, b))
         for _ in range(self.cfg.max_steps):
             if sgn * (z_to - last.z) <= 1e-9 or (stop is not None and stop(last)):
                 break
             z = last.z + sgn * min(dz, abs(z_to - last.z))
             new = yield from self._step(path, z, branch)
-            if jump_at is None and self._jumped(last, new):
+            if jump_at is None and jumps(last, new):
                 # locate the jump: lo stays on the branch; a midpoint that jumps, or whose solve does
                 # not converge (the slowing down next to a fold), lies beyond it and is not recorded
                 lo, z_hi = last, new.z
                 while abs(z_hi - lo.z) > self.cfg.locate_tol:
                     z_mid = 0.5 * (lo.z + z_hi)
                     mid = yield from self.solve(z_mid, lo.state, branch, required=False, stop=self._leaves(lo, z_mid))
-                    if mid is None or self._jumped(lo, mid):
+                    if mid is None or jumps(lo, mid):
                         z_hi = 0.5 * (lo.z + z_hi)
                     else:
                         rows.append(mid)
