@@ -30,10 +30,11 @@ most that fraction of it is a jump too, however little it moved: a stiff spatula
 100 + 10 elements, 5 nm steps; 2026-12-17) peeled from 18 to 3 nm adhered in one step that moved
 no node farther than 49.96 nm, under the 52 nm limit, so the jump-off went undetected and the pull
 went on under the full law into the end-on hold (P "max" 211 nN at u = 329 nm); now it is located
-and released like any jump-off (u = 180 nm, P_max 8.56 nN). Any pull that peels the pad down to
-its tip corner passes such a step (the adhered length counts whole quadrature points), so the
-end-on hold is never reached with the attraction on. Every recorded row is a converged
-equilibrium of the solver that produced it.
+and released like any jump-off (u = 180 nm, P_max 8.56 nN). With one point per element (the
+default ``quadrature="exact"``) any pull that peels the pad down to its tip corner passes such a
+step (the adhered length counts whole points: the last step before the corner alone goes from at
+least two to one), so the end-on hold is not reached with the attraction on. Every recorded row
+is a converged equilibrium of the solver that produced it.
 """
 from __future__ import annotations
 
