@@ -75,7 +75,10 @@ def distribution_figure(spec, rows, laws: list[dict], path) -> None:
     a.hist(P, bins=max(5, min(40, len(P) // 3)), color="tab:blue", alpha=0.8)
     a.set_xlabel("spatula P_max (nN)")
     a.set_ylabel("variants")
-    b.plot(np.sort(P), np.arange(1, len(P) + 1) / len(P), drawstyle="steps-post")
+    x = np.sort(P)  # the empirical CDF from 0, its steps marked where there are few variants
+    b.plot(np.concatenate([x[:1], x]), np.arange(len(P) + 1) / max(len(P), 1), drawstyle="steps-post",
+           marker="o" if len(P) < 50 else None, ms=3)
+    b.set_ylim(0.0, 1.02)
     b.set_xlabel("spatula P_max (nN)")
     b.set_ylabel("CDF")
     for ax in (a, b):
