@@ -249,8 +249,10 @@ def compare_cpu_gpu(device) -> dict:
                 m = Model(net, device=dev)
                 sc = Scene(m, [Elasticity(m), PointLoad(m, leaves, (5.0, 0.0, 2.0))], [Clamp(m, [top], [bf])],
                            force_scale=5.4, length_scale=400.0)
-            # as tight as round-off allows: the comparison then measures the devices, not the tolerance
-            tol = max(1e-11, 3.0 * sc.roundoff_floor())
+            # tight, but reachable: at 3 x its round-off floor the 336-node cantilever stopped
+            # unconverged (stagnated) on both the H100 and its host's CPU; compared states must be
+            # equilibria, so that the comparison measures the devices, not where each stopped
+            tol = max(1e-11, 10.0 * sc.roundoff_floor())
             r = Relaxation(sc, method="viscous", tol=tol).solve(sc.state(), sc.control())
             xs.append((r.converged, r.state.positions(), r.iterations))
         size = np.ptp(xs[0][1], axis=0).max()
