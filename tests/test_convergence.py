@@ -212,3 +212,23 @@ def test_load_steps_adapt():
     assert values[-1] == 1.0 and np.all(increments > 0) and len(values) > 1
     assert np.any(increments[1:] > increments[:-1] * 1.5)  # it grew again after a cut
     assert all(s.result.converged for s in steps)
+
+
+def test_a_landing_far_above_the_best_residual_is_not_judged_too_slow():
+    """A spatula's jump-to-contact on a coarse mesh (tests/test_spatula.py, the push back of the
+    random study's variant): after a small residual at the fold's ghost, the pad zips at a steady
+    pace with a smooth, level residual 1e6 times higher. That is a landing in progress, not a slow
+    decay: no verdict while p stands more than TRANSIT above its best; a level or slowly falling p
+    that is its own best is still too slow."""
+    from warpgecko.solvers.relaxation import TRANSIT
+
+    scene, _ = straight(20)
+    relax = Relaxation(scene, chunk=4000, window=12)
+    its = 4000 * np.arange(20)
+    level = 3e7 * (1.0 + 0.05 * np.sin(its / 4000.0))
+    landing = [(0, 100.0), (4000, 35.0)] + [(int(i), float(p)) for i, p in zip(its[2:], level[2:])]
+    assert level.min() > TRANSIT * 35.0
+    assert relax._gives_up(landing, 2_000_000) == ""
+    assert "too slow" in relax._gives_up([(int(i), float(p)) for i, p in zip(its, level)], 2_000_000)
+    decay = [(int(i), float(3e7 * np.exp(-1e-7 * i))) for i in its]
+    assert "too slow" in relax._gives_up(decay, 2_000_000)

@@ -262,3 +262,18 @@ def test_stiff_spatula_releases_where_its_pad_peels():
     assert 5.0 < s["P_max_nN"] < 12.0 and s["u_jump_off_nm"] < 200.0
     assert res.rows[res.labels["C"]].adhered > 10.0  # released from the peeled pad, not from the tip corner
     assert all(r.attraction == 0.0 for r in res.rows[res.labels["C"] + 2:res.labels["E"]])
+
+
+def test_push_back_lands_a_jump_to_contact_that_zips_the_pad_smoothly():
+    """A random study's variant (E = 1.52 GPa, 100 + 10 elements, 5 nm steps): the push-back step
+    to -104.38 nm crosses the jump-to-contact fold; the relaxation rests at the fold's ghost, Newton
+    finds no equilibrium there, and the strict relaxation's pad zips at a steady pace (about 6 nm
+    of adhered length per 4000 iterations, residual level near 30) that the "too slow" rule took
+    for a stalled decay: NotConverged before 2026-12-17. Now the landing settles and the jump is
+    located like any other. About 50 s on 2 busy cores."""
+    from warpgecko.gecko.spatula_batch import run_batch
+
+    p = SpatulaParams(A_H=0.10283816750938933, E=1.515062509222642)
+    r = run_batch([p], accuracy="fast", n_pad=100, n_shaft=10, du=5.0, progress=False)[0]
+    assert r["status"] == "ok", r["reason"]
+    assert 100.0 < r["u_jump_to_contact_nm"] < 110.0

@@ -39,7 +39,10 @@ where ln p follows a smooth trend over those chunks that would need more iterati
 ``max_iter`` allows (too slow: the explicit scheme needs about sqrt(cond(M^-1 K)) iterations per
 e-fold, and slender, nearly inextensible or mixed-stiffness rods make that condition number huge).
 A relaxation far from the tolerances whose residual jumps about (a pad sliding and zipping) is not
-stopped: it may still settle.
+stopped: it may still settle. Nor is one whose p stands more than TRANSIT times above the best it
+has reached: a state kicked out of the decay it was in (the landing of a jump, a pad zipping at a
+steady pace, whose smooth, level residual says nothing of when it settles), not a slow decay, whose
+p is its best.
 """
 from __future__ import annotations
 
@@ -58,6 +61,7 @@ METHODS = ("kinetic", "viscous", "fire")
 _BODY = 4  # iterations per loop body (one per reduction slot)
 STALL_RATIO = 10.0  # stagnation is judged within this factor of the tolerances
 SMOOTH = 0.25  # rms deviation of ln p from its trend below which a decay counts as steady
+TRANSIT = 1e3  # p this far above its best: in transit (a jump landing), not a slow decay
 REDUCE_BLOCK = 128  # threads per block of the stepping kernels on a GPU (their per-block reductions)
 
 
@@ -251,7 +255,9 @@ class Relaxation:
         while the best is within STALL_RATIO of the tolerances (hovering at what round-off lets
         this scene resolve). Too slow: ln p smooth (within SMOOTH of a straight line in the
         iterations: a steady decay, unlike a pad sliding and zipping, whose residual jumps by
-        orders of magnitude) and that line, extrapolated, not reaching p = 1 within ``max_iter``."""
+        orders of magnitude) and that line, extrapolated, not reaching p = 1 within ``max_iter``;
+        never while p stands more than TRANSIT times above its best (a jump's landing in progress,
+        e.g. a pad zipping smoothly on a coarse mesh)."""
         w = self.window
         if len(marks) <= w:
             return ""
@@ -262,6 +268,8 @@ class Relaxation:
             return (f"stagnated: no progress in the last {w} chunks ({span} iterations) within a factor "
                     f"{ps[:-w].min():.3g} of the tolerances ({self.tolerances}); they may lie below what "
                     "round-off lets this scene resolve")
+        if ps[-1] > TRANSIT * ps.min():
+            return ""  # in transit, far above the best p reached: not a decay that the trend could judge
         x, y = its[-w - 1:], np.log(ps[-w - 1:])
         slope, intercept = np.polyfit(x, y, 1)
         if np.std(y - (slope * x + intercept)) > SMOOTH:
