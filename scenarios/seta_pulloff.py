@@ -75,7 +75,7 @@ def main(argv=None) -> int:
     if args.tip_variability and (args.spatula or args.spatula_param or args.spatula_n_pad):
         ap.error("--tip-variability takes the tips' laws from a study, which replaces the spatula run of --spatula, "
                  "--spatula-param and --spatula-n-pad; give one or the other")
-    from warpgecko.gecko.presets import seta_preset, spatula_preset
+    from warpgecko.gecko.presets import seta_preset, spatula_settings
 
     settings = dict(seta_preset(args.soft), solver=args.solver, tol=args.tol, newton_first=args.newton_first)
     settings.update({k: v for k, v in (("du", args.du), ("u_max", args.u_max)) if v is not None})
@@ -97,9 +97,8 @@ def main(argv=None) -> int:
     from warpgecko.io.outputs import staged_output
     from warpgecko.io.results import seta_report, spatula_report, write_seta, write_spatula
 
-    sp_settings = dict(spatula_preset(args.spatula_accuracy), accuracy=args.spatula_accuracy)
-    if args.spatula_n_pad:
-        sp_settings["n_pad"] = args.spatula_n_pad
+    sp_settings = spatula_settings(args.spatula_accuracy,
+                                   **({"n_pad": args.spatula_n_pad} if args.spatula_n_pad else {}))
     sp_params = None if stored or tips else cli.spatula_params(ap, sp_settings, args.spatula_param, flag="--spatula-param")
     try:
         device = resolve_device(args.device)

@@ -64,13 +64,10 @@ def parser():
 
 def settings_of(args) -> dict:
     """The preset of --accuracy with the flags that change it."""
-    from warpgecko.gecko.presets import spatula_preset
+    from warpgecko.gecko.presets import spatula_settings
 
-    s = dict(spatula_preset(args.accuracy), accuracy=args.accuracy)
-    for key in ("n_pad", "n_shaft", "du", "solver", "method", "tol", "tangent", "newton_first"):
-        if getattr(args, key) is not None:
-            s[key] = getattr(args, key)
-    return s
+    keys = ("n_pad", "n_shaft", "du", "solver", "method", "tol", "tangent", "newton_first")
+    return spatula_settings(args.accuracy, **{k: getattr(args, k) for k in keys if getattr(args, k) is not None})
 
 
 def main(argv=None) -> int:

@@ -26,15 +26,12 @@ On the pull branch a jump is the jump-off only if, under the full law, it leaves
 ``jump_off_adhered_fraction`` of the adhered length; a smaller loss is the peel front advancing by a
 jump of about one element (a mesh coarser than the ~1 nm the front needs), recorded as a
 "front jump" marker, and the pull goes on. A pull step that loses adhered length and leaves at
-most that fraction of it is a jump too, however little it moved: a stiff spatula (E = 2.31 GPa,
-100 + 10 elements, 5 nm steps; 2026-12-17) peeled from 18 to 3 nm adhered in one step that moved
-no node farther than 49.96 nm, under the 52 nm limit, so the jump-off went undetected and the pull
-went on under the full law into the end-on hold (P "max" 211 nN at u = 329 nm); now it is located
-and released like any jump-off (u = 180 nm, P_max 8.56 nN). With one point per element (the
-default ``quadrature="exact"``) any pull that peels the pad down to its tip corner passes such a
-step (the adhered length counts whole points: the last step before the corner alone goes from at
-least two to one), so the end-on hold is not reached with the attraction on. Every recorded row
-is a converged equilibrium of the solver that produced it.
+most that fraction of it is a jump too, however little it moved (a stiff pad can peel in one step
+that moves less than the limit; docs/model.md, "A jump-off that moves little"). With one point
+per element (the default ``quadrature="exact"``) any pull that peels the pad down to its tip corner
+passes such a step (the adhered length counts whole points: the last step before the corner alone
+goes from at least two to one), so the end-on hold is not reached with the attraction on. Every
+recorded row is a converged equilibrium of the solver that produced it.
 """
 from __future__ import annotations
 
@@ -198,15 +195,19 @@ class CopyProtocol:
         """A jump between neighbouring steps: the spatula moved, or its adhered length changed
         (zipping of a pad that hovered just above the substrate), by more than
         jump_factor x |dz| + jump_floor (nm)."""
-        limit = self.cfg.jump_factor * abs(b.z - a.z) + self.cfg.jump_floor
+        limit = self._jump_limit(b.z - a.z)
         return self._moved(a, b) > limit or abs(b.adhered - a.adhered) > limit
+
+    def _jump_limit(self, dz: float) -> float:
+        """How far (nm) a step of dz nm may move the spatula on a continuous branch."""
+        return self.cfg.jump_factor * abs(dz) + self.cfg.jump_floor
 
     def _leaves(self, lo: Row, z: float):
         """A relaxation's stop (``Relaxation.solve``) for the solve at z from the stable row ``lo``
         while locating a jump: once its iterate has moved farther from ``lo`` than a jump moves
         (``_jumped``), it is heading past the fold, and relaxing it to its tolerance there (the
         jump's whole settling) would only confirm that."""
-        limit = self.cfg.jump_factor * abs(z - lo.z) + self.cfg.jump_floor
+        limit = self._jump_limit(z - lo.z)
         x0 = lo.state.positions()
 
         def stop(x) -> str:
