@@ -4,16 +4,19 @@
 # prepare-warp-wheel.sh) and tqdm's wheel travels in .whl/extra/. Every part is time-bounded; results
 # accumulate in /tmp/results and are packed into $OUT/results.tgz after each part, so that a call
 # cut short still returns what it finished.
-#   bash scenarios/run_on_gpu.sh mini|agree|bench|spatula|seta|batch|accuracy
+#   bash scenarios/run_on_gpu.sh mini|agree|core|bench|spatula|seta|batch [SIZES]|accuracy
 # mini:    the CPU/GPU agreement of the cantilever and the tree, the 336-node throughput
 # agree:   CPU/GPU agreement (cantilever, tree, the fast spatula curve, the stiff seta at 2 elements
 #          per branch; CPU runs in the background), then the relaxation throughput with kernel times
+# core:    what one 10-minute call after the wheel answers: agreement and throughput with kernel times,
+#          the stiff seta (5 elements per branch) and the default spatula (Newton route) on the GPU
 # bench:   the full relaxation benchmark (336 and 2000 nodes, batch 1 and 1024, three methods)
 # spatula: the spatula curve on the GPU, relaxation alone and the Newton route, fast and default
 # seta:    the stiff and the soft seta on the GPU (tip law from docs/results/spatula_paper_300)
-# batch:   the batched spatula pull-off (bench_spatula_batch.py), B = 1, 16, 256 variants, fast preset
+# batch:   the batched spatula pull-off (bench_spatula_batch.py), B = SIZES (default 1,16,256), fast preset
 set -uo pipefail
-stage=${1:?stage: mini, agree, bench, spatula, seta, batch or accuracy}
+stage=${1:?stage: mini, agree, core, bench, spatula, seta, batch or accuracy}
+sizes=${2:-1,16,256}
 out=${OUT:-/tmp/gpu-out}
 keep=/tmp/results
 export PYTHONPATH=/tmp/site PYTHONUNBUFFERED=1
@@ -53,6 +56,13 @@ case $stage in
   mini)  # what a lease of a few minutes answers: the CPU/GPU agreement and the 336-node throughput
     part 170 bench_mini python3 scenarios/bench_relaxation.py --out "$keep/bench_mini" --device cuda \
       --nodes 336 --methods viscous --compare-cpu --max-solve-s 5 --no-pyelastica ;;
+  core)
+    part 150 bench_agree python3 scenarios/bench_relaxation.py --out "$keep/bench_agree" --device cuda \
+      --nodes 336,2000 --methods viscous --compare-cpu --max-solve-s 10 --no-pyelastica
+    part 190 seta_stiff_gpu python3 scenarios/seta_pulloff.py --out "$keep/seta_stiff_gpu" --spatula $spatula_law \
+      --device cuda --quiet
+    part 190 spatula_default_gpu python3 scenarios/spatula_pulloff.py --out "$keep/spatula_default_gpu" \
+      --device cuda --quiet ;;
   bench)
     part 560 bench python3 scenarios/bench_relaxation.py --out "$keep/bench" --device cuda --max-solve-s 60 \
       --no-pyelastica ;;
@@ -69,7 +79,7 @@ case $stage in
     part 360 seta_soft_gpu python3 scenarios/seta_pulloff.py --soft --out "$keep/seta_soft_gpu" \
       --spatula $spatula_law --device cuda --quiet ;;
   batch)
-    part 560 bench_batch_gpu python3 scenarios/bench_spatula_batch.py --out "$keep/bench_batch_gpu" --sizes 1,16,256 \
+    part 560 bench_batch_gpu python3 scenarios/bench_spatula_batch.py --out "$keep/bench_batch_gpu" --sizes "$sizes" \
       --device cuda --quiet ;;
   accuracy)
     part 560 accuracy python3 scenarios/accuracy_vs_time.py --out "$keep/accuracy" --device cuda --quiet ;;

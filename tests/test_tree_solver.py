@@ -183,3 +183,34 @@ def test_batch_of_copies_in_one_launch_per_level():
     x = lin.solve(K, b)
     x_lu = spla.spsolve(free_block(sc, K, lin.free).tocsc(), b)
     assert rel(x, x_lu) <= 1e-10 and lin.fallbacks == 0
+
+
+@pytest.mark.parametrize("name", ["cantilever", "tree", "seta"])
+def test_tree_placement_equals_the_serial_rebuild(name):
+    """Newton's position update on a tree (``TreePlacement``, one Warp launch per chain level)
+    equals the serial rebuild parent by parent in numpy, bit for bit, and has one chain level
+    per branching level; a network with a loop has none."""
+    from warpgecko.solvers.newton import TreePlacement
+
+    scene = {"cantilever": lambda: cantilever(30, length=300.0).scene,
+             "tree": lambda: branched_scene(levels=2, fan=3)[0], "seta": lambda: case("seta")[0]}[name]()
+    tp = TreePlacement.of(scene)
+    m, h = scene.model, scene.model.host
+    rng = np.random.default_rng(3)
+    x0, d = rng.normal(size=(m.n_nodes, 3)), rng.normal(size=(m.n_edges, 3))
+    want = x0.copy()
+    order, parent = [], {}
+    known = set(np.flatnonzero(scene.node_free == 0).tolist())
+    while len(known) < m.n_nodes:  # breadth first: every edge that joins a known node to a new one
+        for e, (i, j) in enumerate(zip(h["edge_i"], h["edge_j"])):
+            for a, b, s in ((i, j, 1.0), (j, i, -1.0)):
+                if a in known and b not in known and b not in parent:
+                    parent[b] = (a, e, s)
+                    order.append(b)
+        known |= set(parent)
+    for n in order:
+        a, e, s = parent[n]
+        want[n] = want[a] + s * d[e]
+    assert np.array_equal(tp.place(x0, d), want)
+    assert len(tp.level_sizes) == {"cantilever": 1, "tree": 3, "seta": 5}[name]
+    assert TreePlacement.of(ring_scene()) is None

@@ -44,6 +44,7 @@ from .linear import LinearSolver
 from ..state import State
 from .result import NOT_ASKED, SolveResult, copy_mask, joined_reasons
 from .tangent import stiffness
+from ..kernels.tree_place import tree_place
 
 #: Newton's default force tolerance (where the round-off floor allows it; else 30 x the floor)
 FORCE_TOL = 1e-10
@@ -88,7 +89,7 @@ class Newton:
         self._dof_copy = copy  # every DOF's copy
         self._count = np.bincount(self._copy, minlength=m.n_copies)
         self._measure = convergence.Measure(scene)
-        self._levels = _tree_levels(scene)
+        self._tree = TreePlacement.of(scene)
         self._linear = LinearSolver(scene)
 
     # ------------------------------------------------------------------ pieces (per copy)
@@ -128,7 +129,7 @@ class Newton:
     def _place(self, st, x0, q0, dx, dth, a, moving):
         """st <- (x0, q0) moved by a (dx, dtheta), a per copy, for the copies ``moving`` (the others
         keep (x0, q0) exactly): q <- exp(a dtheta) q0; positions x0 + a dx, or, on a tree held at
-        one clamped node per component (``_tree_levels``), rebuilt edge by edge from the root with
+        one clamped node per component (``TreePlacement``), rebuilt edge by edge from the root with
         d' = exp(a dtheta_f)(d + a (dd - dtheta_f x d)), which equals d + a dd to first order and
         keeps each edge's strain on its linear prediction for any a: a large rotation does not
         stretch a stiff edge."""
@@ -137,7 +138,7 @@ class Newton:
         on_frame, on_node = moving[h["frame_copy"]][:, None], moving[h["node_copy"]][:, None]
         q = so3.quat_mul(so3.quat_from_rotvec(a_frame * dth), q0)
         st.q.assign(np.where(on_frame, q, q0))
-        if self._levels is None:
+        if self._tree is None:
             st.x.assign(np.where(on_node, x0 + a_node * dx, x0))
             return
         i, j, f = h["edge_i"], h["edge_j"], h["edge_frame"]
@@ -145,9 +146,7 @@ class Newton:
         d = x0[j] - x0[i]
         th = dth[f]
         d_new = so3.rotate(so3.quat_from_rotvec(a_edge * th), d + a_edge * (dx[j] - dx[i] - np.cross(th, d)))
-        x = x0 + a_node * dx  # the roots (clamped nodes) as prescribed
-        for edges, known, new, sign in self._levels:
-            x[new] = x[known] + sign[:, None] * d_new[edges]
+        x = self._tree.place(x0 + a_node * dx, d_new)  # the roots (clamped nodes) as prescribed
         st.x.assign(np.where(on_node, x, x0))
 
     def _move(self, st, x0, q0, dq_free, a, moving):
@@ -379,33 +378,84 @@ class Newton:
         return copies & met, g, res, np.where(copies, d, disp)
 
 
-def _tree_levels(scene):
-    """Edges in breadth-first order from the clamped nodes, grouped by depth: [(edges, known node,
-    new node, +1 if the edge runs known -> new else -1)], or None unless every component is a tree
-    held at exactly one clamped node (then ``Newton._place`` updates positions additively)."""
-    m, h = scene.model, scene.model.host
-    roots = np.flatnonzero(scene.node_free == 0)
-    if m.n_edges != m.n_nodes - len(roots):  # a forest of one tree per root has exactly that many
-        return None
-    adj = [[] for _ in range(m.n_nodes)]
-    for e, (i, j) in enumerate(zip(h["edge_i"], h["edge_j"])):
-        adj[i].append((e, j, 1.0))
-        adj[j].append((e, i, -1.0))
-    seen = np.zeros(m.n_nodes, dtype=bool)
-    seen[roots] = True
-    frontier, levels = list(roots), []
-    while frontier:
-        level = [(e, n, other, sign) for n in frontier for e, other, sign in adj[n] if not seen[other]]
-        level = list({row[2]: row for row in level}.values())  # a node reached twice: a loop
-        for row in level:
-            seen[row[2]] = True
-        if level:
-            a = np.array(level)
-            levels.append((a[:, 0].astype(int), a[:, 1].astype(int), a[:, 2].astype(int), a[:, 3]))
-        frontier = [row[2] for row in level]
-    if not seen.all() or sum(len(lv[0]) for lv in levels) != m.n_edges:
-        return None
-    return levels
+class TreePlacement:
+    """Positions rebuilt edge by edge from the clamped nodes of a tree (``kernels.tree_place``):
+    ``place(x, d)`` returns x with every non-root node at its parent's position plus the signed
+    vector d of the edge that leads to it (parents first). ``TreePlacement.of(scene)`` is None
+    unless every component is a tree held at exactly one clamped node (then ``Newton._place``
+    updates positions additively)."""
+
+    def __init__(self, scene, parent, edge, sign, order):
+        m = scene.model
+        n_child = np.bincount(parent[order], minlength=m.n_nodes)
+        root = parent < 0
+        chains, level, chain_of = [], [], np.full(m.n_nodes, -1)
+        for n in order:  # parents first: a node continues its parent's chain where it is the only child
+            p = parent[n]
+            if not root[p] and n_child[p] == 1:
+                chain_of[n] = chain_of[p]
+                chains[chain_of[n]].append(n)
+                continue
+            chain_of[n] = len(chains)
+            level.append(0 if root[p] else level[chain_of[p]] + 1)
+            chains.append([n])
+        by_level = np.argsort(level, kind="stable")
+        self.level_sizes = np.bincount(level).tolist() if chains else []
+        self.level_first = np.concatenate([[0], np.cumsum(self.level_sizes)[:-1]]).astype(int)
+        dev, t = m.device, m.types
+
+        def i32(a):
+            return wp.array(np.ascontiguousarray(a, dtype=np.int32), dtype=wp.int32, device=dev)
+
+        self._chain_start = i32(np.concatenate([[0], np.cumsum([len(c) for c in chains])]))
+        self._members = i32([n for c in chains for n in c])
+        self._level_chains = i32(by_level)
+        self._parent, self._edge = i32(np.maximum(parent, 0)), i32(np.maximum(edge, 0))
+        self._sign = wp.array(sign, dtype=m.dtype, device=dev)
+        self._x = wp.zeros(m.n_nodes, dtype=t.vec3, device=dev)
+        self._d = wp.zeros(m.n_edges, dtype=t.vec3, device=dev)
+        self._k = tree_place(m.dtype)
+        self.device = dev
+
+    def place(self, x: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """x (n_nodes x 3, nm) with the non-root nodes rebuilt from the edge vectors d (n_edges x 3, nm)."""
+        self._x.assign(x)
+        self._d.assign(d)
+        for size, first in zip(self.level_sizes, self.level_first):
+            wp.launch(self._k.place, dim=size, device=self.device,
+                      inputs=[self._chain_start, self._members, self._level_chains, int(first), self._parent,
+                              self._edge, self._sign, self._d], outputs=[self._x])
+        return self._x.numpy()
+
+    @classmethod
+    def of(cls, scene):
+        m, h = scene.model, scene.model.host
+        roots = np.flatnonzero(scene.node_free == 0)
+        if m.n_edges != m.n_nodes - len(roots):  # a forest of one tree per root has exactly that many
+            return None
+        adj = [[] for _ in range(m.n_nodes)]
+        for e, (i, j) in enumerate(zip(h["edge_i"], h["edge_j"])):
+            adj[i].append((e, j, 1.0))
+            adj[j].append((e, i, -1.0))
+        parent, edge, sign = np.full(m.n_nodes, -1), np.full(m.n_nodes, -1), np.zeros(m.n_nodes)
+        seen = np.zeros(m.n_nodes, dtype=bool)
+        seen[roots] = True
+        frontier, order = list(roots), []
+        while frontier:  # breadth first from the clamped nodes
+            new = []
+            for n in frontier:
+                for e, other, s in adj[n]:
+                    if not seen[other]:
+                        seen[other] = True
+                        parent[other], edge[other], sign[other] = n, e, s
+                        new.append(other)
+            order += new
+            frontier = new
+        reached = np.zeros(m.n_edges, dtype=bool)
+        reached[edge[edge >= 0]] = True
+        if not seen.all() or not reached.all():  # a loop, or a component without a clamped node
+            return None
+        return cls(scene, parent, edge, sign, np.array(order, dtype=np.int64))
 
 
 def convergence_orders(history, floor: float = 1e-11) -> list[float]:
