@@ -277,3 +277,25 @@ def test_push_back_lands_a_jump_to_contact_that_zips_the_pad_smoothly():
     r = run_batch([p], accuracy="fast", n_pad=100, n_shaft=10, du=5.0, progress=False)[0]
     assert r["status"] == "ok", r["reason"]
     assert 100.0 < r["u_jump_to_contact_nm"] < 110.0
+
+
+def test_the_library_call_takes_the_mesh_of_its_settings(monkeypatch):
+    """``multiscale.spatula_pulloff(params, settings)`` builds the spatula on the settings' mesh,
+    as ``spatula_batch.run_batch`` does, whatever mesh ``params`` carries (asking for the 'fast'
+    preset once ran the paper's 300 + 35 mesh)."""
+    from warpgecko.gecko import multiscale
+    from warpgecko.gecko.presets import spatula_settings
+
+    built = []
+
+    class Built(Exception):
+        pass
+
+    def build(params, device=None):
+        built.append(params)
+        raise Built
+
+    monkeypatch.setattr(multiscale, "build_spatula", build)
+    with pytest.raises(Built):
+        multiscale.spatula_pulloff(SpatulaParams(E=3.0), spatula_settings("fast"))
+    assert (built[0].n_pad, built[0].n_shaft, built[0].E) == (150, 35, 3.0)

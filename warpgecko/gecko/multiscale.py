@@ -85,8 +85,11 @@ def spatula_pulloff(params: SpatulaParams, settings: dict, device=None, progress
     paper's tangent for the paper's adhesion) and add the largest difference in P to the summary.
     ``continuation``: also trace the S-shaped path from C through the unstable branch to D
     (``spatula_continuation``, arc-length steps of ``du``) into ``run.path`` and the summary's
-    "continuation". Raises NotConverged where the protocol cannot go on."""
+    "continuation". The spatula takes the mesh of ``settings`` (``n_pad``, ``n_shaft``), whatever
+    that of ``params``, as ``spatula_batch.run_batch`` does. Raises NotConverged where the protocol
+    cannot go on."""
     t0 = time.perf_counter()
+    params = params.with_(n_pad=settings["n_pad"], n_shaft=settings["n_shaft"])
     sp = build_spatula(params, device=device)
     route = route_settings(settings)
     result = Pulloff(sp, solver_route(sp.scene, **route), config=config_for(settings["du"], route["solver"]),

@@ -245,6 +245,10 @@ def spatula_params(ap: argparse.ArgumentParser, settings: dict, params: list, fl
     bad = sorted(set(extra) - known)
     if bad:
         ap.error(f"{flag}: unknown spatula parameter(s) {', '.join(bad)}; known: {', '.join(sorted(known))}")
+    mesh = sorted(set(extra) & {"n_pad", "n_shaft"})
+    if mesh:
+        ap.error(f"{flag}: {', '.join(mesh)} belongs to the mesh of the accuracy preset, not to {flag}; set it "
+                 "with the mesh flags (spatula_pulloff.py --n-pad/--n-shaft, seta_pulloff.py --spatula-n-pad)")
     try:
         return SpatulaParams(**{"n_pad": settings["n_pad"], "n_shaft": settings["n_shaft"], **fixed, **extra})
     except (TypeError, ValueError) as err:
