@@ -5,7 +5,7 @@
 # accumulate in /tmp/results and are packed into $OUT/results.tgz after each part, so that a call
 # cut short still returns what it finished.
 #   bash scenarios/run_on_gpu.sh mini|agree|core|bench|spatula|seta|batch [SIZES]|accuracy
-# mini:    the CPU/GPU agreement of the cantilever and the tree, the 336-node throughput
+# mini:    the CPU/GPU agreement of the cantilever and the tree, the 336- and 2000-node throughput
 # agree:   CPU/GPU agreement (cantilever, tree, the fast spatula curve, the stiff seta at 2 elements
 #          per branch; CPU runs in the background), then the relaxation throughput with kernel times
 # core:    what one 10-minute call after the wheel answers: agreement and throughput with kernel times,
@@ -53,9 +53,9 @@ case $stage in
         --out "$keep/${s#*:}_cpu_vs_gpu.json" | tail -n 4
     done
     pack ;;
-  mini)  # what a lease of a few minutes answers: the CPU/GPU agreement and the 336-node throughput
+  mini)  # what a lease of a few minutes answers: the CPU/GPU agreement and the throughput
     part 170 bench_mini python3 scenarios/bench_relaxation.py --out "$keep/bench_mini" --device cuda \
-      --nodes 336 --methods viscous --compare-cpu --max-solve-s 5 --no-pyelastica ;;
+      --nodes 336,2000 --methods viscous --compare-cpu --max-solve-s 5 --no-pyelastica ;;
   core)
     part 150 bench_agree python3 scenarios/bench_relaxation.py --out "$keep/bench_agree" --device cuda \
       --nodes 336,2000 --methods viscous --compare-cpu --max-solve-s 10 --no-pyelastica
