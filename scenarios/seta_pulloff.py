@@ -60,8 +60,8 @@ def parser():
                     help="pad elements of the spatula run (default: its preset's, 300)")
     ap.add_argument("--spatula-param", type=cli.assignment("--spatula-param"), action="append", default=[],
                     metavar="NAME=VALUE",
-                    help="set any parameter of the spatula run (warpgecko.gecko.spatula.SpatulaParams: nm, GPa, aJ, "
-                         "degrees, adhesion=paper|consistent, ...); repeatable; default: none")
+                    help="set any parameter of the spatula run but its mesh (warpgecko.gecko.spatula.SpatulaParams: nm, "
+                         "GPa, aJ, degrees, adhesion=paper|consistent, ...; the mesh: --spatula-n-pad); repeatable; default: none")
     return ap
 
 

@@ -34,8 +34,8 @@ def parser():
     ap.add_argument("--n-shaft", type=cli.positive(int, "--n-shaft"),
                     help="shaft elements (default: the preset's; paper: 35)")
     ap.add_argument("--param", type=cli.assignment("--param"), action="append", default=[], metavar="NAME=VALUE",
-                    help="set any spatula parameter (warpgecko.gecko.spatula.SpatulaParams, units there: nm, GPa, "
-                         "aJ, degrees), e.g. --param E=3 --param alpha_sp_deg=45; repeatable; default: none")
+                    help="set any spatula parameter but the mesh (warpgecko.gecko.spatula.SpatulaParams, units there: nm, "
+                         "GPa, aJ, degrees; the mesh: --n-pad, --n-shaft), e.g. --param E=3 --param alpha_sp_deg=45; repeatable; default: none")
     ap.add_argument("--du", type=cli.positive(float, "--du"), help="displacement step, nm (default: the preset's, 2 nm)")
     ap.add_argument("--solver", choices=["relax", "newton"],
                     help="relax: dynamic relaxation at every step; newton: Newton from the step's predictor, else the "
