@@ -179,9 +179,12 @@ def test_from_the_shell_the_checks_need_no_warp(name, flag, tmp_path):
 
 @pytest.mark.parametrize("sig, rc", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_an_interrupted_run_says_so_in_one_line_and_leaves_nothing(sig, rc, tmp_path):
+    """A run interrupted a second after its staging folder appears. The run is the 100 + 10 spatula
+    (about a minute): the 40 + 8 one this test used fails at its first touch within a second or two
+    (its relaxation "too slow", a coarse-mesh limit), so the signal raced the failure."""
     out = tmp_path / "a" / "b"
-    proc = subprocess.Popen([sys.executable, str(SCENARIOS / "spatula_pulloff.py"), "--out", str(out), "--n-pad", "40",
-                             "--n-shaft", "8", "--device", "cpu", "--quiet"],
+    proc = subprocess.Popen([sys.executable, str(SCENARIOS / "spatula_pulloff.py"), "--out", str(out), "--n-pad", "100",
+                             "--n-shaft", "10", "--du", "5", "--device", "cpu", "--quiet"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
     staging = lambda: list((tmp_path / "a").glob(".b.staging-*")) if (tmp_path / "a").exists() else []  # noqa: E731
