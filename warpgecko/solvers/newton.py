@@ -418,14 +418,15 @@ class TreePlacement:
         self.device = dev
 
     def place(self, x: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """x (n_nodes x 3, nm) with the non-root nodes rebuilt from the edge vectors d (n_edges x 3, nm)."""
+        """x (n_nodes x 3, nm) with the non-root nodes rebuilt from the edge vectors d (n_edges x 3,
+        nm); a new array (not a view of the device buffer, which the next call overwrites)."""
         self._x.assign(x)
         self._d.assign(d)
         for size, first in zip(self.level_sizes, self.level_first):
             wp.launch(self._k.place, dim=size, device=self.device,
                       inputs=[self._chain_start, self._members, self._level_chains, int(first), self._parent,
                               self._edge, self._sign, self._d], outputs=[self._x])
-        return self._x.numpy()
+        return self._x.numpy().copy()
 
     @classmethod
     def of(cls, scene):
