@@ -63,11 +63,7 @@ class TreeSolver:
             g = groups[:, a]
             sn_of[g[g >= 0]] = np.flatnonzero(g >= 0)
         parent, order = _forest(sn_of, pat.block_rows, pat.block_cols, S)
-        children = [[] for _ in range(S)]
-        for e in order:
-            if parent[e] >= 0:
-                children[parent[e]].append(e)
-        chains, levels = _chains(order, parent, children)
+        children, chains, levels = tree_chains(order, parent)
         self.n_supernodes, self.n_chains = S, len(chains)
         self.level_sizes = [len(lv) for lv in levels]
         level_chains = np.array([c for lv in levels for c in lv], dtype=np.int32)
@@ -270,12 +266,13 @@ def _bfs_forest(n: int, a: np.ndarray, b: np.ndarray, rank: np.ndarray, what: st
     return parent, order[1:]
 
 
-def _supernodes(model, node_free, frame_free) -> np.ndarray:
-    """(S, 2) DOF groups of each supernode (node n -> group n, frame k -> N + k; -1: none),
-    clamped groups removed. Breadth first from the clamped nodes through the edges: each edge's
-    frame joins the node the edge leads to. Raises NotATree if the edges close a loop."""
+def node_forest(model, node_free):
+    """The network's nodes as a breadth-first forest from the clamped nodes (each component rooted
+    at a clamped node where it has one, else at its first node): (parent node of each node, -1 at a
+    root; the order, parents first; the edge joining each node to its parent, -1 at a root).
+    Raises NotATree if the edges close a loop or two edges join the same two nodes."""
     h, N = model.host, model.n_nodes
-    ei, ej, ef = (h[k].astype(np.int64) for k in ("edge_i", "edge_j", "edge_frame"))
+    ei, ej = h["edge_i"].astype(np.int64), h["edge_j"].astype(np.int64)
     key = np.minimum(ei, ej) * N + np.maximum(ei, ej)
     by_key = np.argsort(key)
     if np.any(np.diff(key[by_key]) == 0):
@@ -284,7 +281,20 @@ def _supernodes(model, node_free, frame_free) -> np.ndarray:
     parent, order = _bfs_forest(N, ei, ej, rank, "edges")
     child = order[parent[order] >= 0]
     p = parent[child]
-    edge = by_key[np.searchsorted(key[by_key], np.minimum(p, child) * N + np.maximum(p, child))]
+    edge = np.full(N, -1, dtype=np.int64)
+    edge[child] = by_key[np.searchsorted(key[by_key], np.minimum(p, child) * N + np.maximum(p, child))]
+    return parent, order, edge
+
+
+def _supernodes(model, node_free, frame_free) -> np.ndarray:
+    """(S, 2) DOF groups of each supernode (node n -> group n, frame k -> N + k; -1: none),
+    clamped groups removed. Breadth first from the clamped nodes through the edges: each edge's
+    frame joins the node the edge leads to. Raises NotATree if the edges close a loop."""
+    N = model.n_nodes
+    ef = model.host["edge_frame"].astype(np.int64)
+    parent, order, parent_edge = node_forest(model, node_free)
+    child = order[parent[order] >= 0]
+    edge = parent_edge[child]
     frame_of = np.full(N, -1, dtype=np.int64)
     frame_of[child] = N + ef[edge]  # each edge's frame joins the node it leads to
     paired = np.zeros(model.n_frames, dtype=bool)
@@ -307,10 +317,15 @@ def _forest(sn_of, rows, cols, S):
     return _bfs_forest(S, links // S, links % S, np.arange(S), "stencils' couplings")
 
 
-def _chains(order, parent, children):
-    """Chains (member lists, leaf end first) and levels (chain indices per level, root level 0):
-    a chain starts at a root or at a child of a supernode with several children and runs down
-    while its supernodes have exactly one child. ``order``: parents before children."""
+def tree_chains(order, parent):
+    """(children of each vertex, chains, levels) of a forest given by ``parent`` (-1 at a root) and
+    ``order`` (parents before children): chains are member lists, leaf end first; levels, chain
+    indices per level, root level 0. A chain starts at a root or at a child of a vertex with several
+    children and runs down while its vertices have exactly one child."""
+    children = [[] for _ in range(len(parent))]
+    for e in order:
+        if parent[e] >= 0:
+            children[parent[e]].append(e)
     chains, levels, chain_level, chain_of = [], [], [], {}
     for h in order:
         p = parent[h]
@@ -328,4 +343,4 @@ def _chains(order, parent, children):
         while len(levels) <= level:
             levels.append([])
         levels[level].append(c)
-    return chains, levels
+    return children, chains, levels

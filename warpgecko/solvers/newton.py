@@ -40,7 +40,7 @@ import warp as wp
 from .. import so3
 from ..validation import choice, positive_int
 from . import convergence
-from .linear import LinearSolver
+from .linear import LinearSolver, NotATree, node_forest, tree_chains
 from ..state import State
 from .result import NOT_ASKED, SolveResult, copy_mask, joined_reasons
 from .tangent import stiffness
@@ -381,26 +381,15 @@ class Newton:
 class TreePlacement:
     """Positions rebuilt edge by edge from the clamped nodes of a tree (``kernels.tree_place``):
     ``place(x, d)`` returns x with every non-root node at its parent's position plus the signed
-    vector d of the edge that leads to it (parents first). ``TreePlacement.of(scene)`` is None
-    unless every component is a tree held at exactly one clamped node (then ``Newton._place``
-    updates positions additively)."""
+    vector d of the edge that leads to it (parents first), along the chains of the node forest
+    (``linear.node_forest``, ``linear.tree_chains``), one launch per chain level.
+    ``TreePlacement.of(scene)`` is None unless every component is a tree held at exactly one
+    clamped node (then ``Newton._place`` updates positions additively)."""
 
-    def __init__(self, scene, parent, edge, sign, order):
-        m = scene.model
-        n_child = np.bincount(parent[order], minlength=m.n_nodes)
-        root = parent < 0
-        chains, level, chain_of = [], [], np.full(m.n_nodes, -1)
-        for n in order:  # parents first: a node continues its parent's chain where it is the only child
-            p = parent[n]
-            if not root[p] and n_child[p] == 1:
-                chain_of[n] = chain_of[p]
-                chains[chain_of[n]].append(n)
-                continue
-            chain_of[n] = len(chains)
-            level.append(0 if root[p] else level[chain_of[p]] + 1)
-            chains.append([n])
-        by_level = np.argsort(level, kind="stable")
-        self.level_sizes = np.bincount(level).tolist() if chains else []
+    def __init__(self, scene, parent, order, edge):
+        m, h = scene.model, scene.model.host
+        _, chains, levels = tree_chains(order, parent)
+        self.level_sizes = [len(lv) for lv in levels]
         self.level_first = np.concatenate([[0], np.cumsum(self.level_sizes)[:-1]]).astype(int)
         dev, t = m.device, m.types
 
@@ -408,9 +397,10 @@ class TreePlacement:
             return wp.array(np.ascontiguousarray(a, dtype=np.int32), dtype=wp.int32, device=dev)
 
         self._chain_start = i32(np.concatenate([[0], np.cumsum([len(c) for c in chains])]))
-        self._members = i32([n for c in chains for n in c])
-        self._level_chains = i32(by_level)
-        self._parent, self._edge = i32(np.maximum(parent, 0)), i32(np.maximum(edge, 0))
+        self._members = i32([n for c in chains for n in reversed(c)])  # root end first
+        self._level_chains = i32([c for lv in levels for c in lv])
+        self._parent, self._edge = i32(parent), i32(np.maximum(edge, 0))
+        sign = np.where(h["edge_i"][np.maximum(edge, 0)] == parent, 1.0, -1.0)  # +1: the edge runs parent -> node
         self._sign = wp.array(sign, dtype=m.dtype, device=dev)
         self._x = wp.zeros(m.n_nodes, dtype=t.vec3, device=dev)
         self._d = wp.zeros(m.n_edges, dtype=t.vec3, device=dev)
@@ -430,33 +420,13 @@ class TreePlacement:
 
     @classmethod
     def of(cls, scene):
-        m, h = scene.model, scene.model.host
-        roots = np.flatnonzero(scene.node_free == 0)
-        if m.n_edges != m.n_nodes - len(roots):  # a forest of one tree per root has exactly that many
+        try:
+            parent, order, edge = node_forest(scene.model, scene.node_free)
+        except NotATree:
             return None
-        adj = [[] for _ in range(m.n_nodes)]
-        for e, (i, j) in enumerate(zip(h["edge_i"], h["edge_j"])):
-            adj[i].append((e, j, 1.0))
-            adj[j].append((e, i, -1.0))
-        parent, edge, sign = np.full(m.n_nodes, -1), np.full(m.n_nodes, -1), np.zeros(m.n_nodes)
-        seen = np.zeros(m.n_nodes, dtype=bool)
-        seen[roots] = True
-        frontier, order = list(roots), []
-        while frontier:  # breadth first from the clamped nodes
-            new = []
-            for n in frontier:
-                for e, other, s in adj[n]:
-                    if not seen[other]:
-                        seen[other] = True
-                        parent[other], edge[other], sign[other] = n, e, s
-                        new.append(other)
-            order += new
-            frontier = new
-        reached = np.zeros(m.n_edges, dtype=bool)
-        reached[edge[edge >= 0]] = True
-        if not seen.all() or not reached.all():  # a loop, or a component without a clamped node
+        if not np.array_equal(parent < 0, scene.node_free == 0):  # each component rooted at its one clamped node
             return None
-        return cls(scene, parent, edge, sign, np.array(order, dtype=np.int64))
+        return cls(scene, parent, order, edge)
 
 
 def convergence_orders(history, floor: float = 1e-11) -> list[float]:
