@@ -29,6 +29,7 @@ CASES = {
     "du": lambda s: PulloffConfig(du=0.0),
     "u_push": lambda s: PulloffConfig(u_push=10.0),
     "predictor_rows": lambda s: PulloffConfig(predictor_rows=4),
+    "locate_solver": lambda s: PulloffConfig(locate_solver="relax"),
     "du (nm)": lambda s: SetaConfig(du=0.0),
     "steps_after_release": lambda s: SetaConfig(steps_after_release=-1),
     "method": lambda s: Relaxation(s, method="leapfrog"),

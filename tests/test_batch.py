@@ -116,3 +116,21 @@ def test_a_per_copy_stop_ends_only_its_copy(route):
     assert res.copy_iterations[1] < free.copy_iterations[1]
     for c in (0, 2):
         assert all(np.array_equal(a, b) for a, b in zip(_copy(res, sp, c), _copy(free, sp, c)))
+
+
+@pytest.mark.parametrize("newton_first", [0, 25])
+def test_newton_only_copies_are_not_relaxed(newton_first):
+    """``newton_only`` (a bisection midpoint of the Newton route): at Z Newton alone cannot reach
+    the pads' first touch, so the copy it marks ends unconverged with Newton's reason and no
+    relaxation ran (method 'newton'); the other copy takes the whole route as without the mask,
+    bit for bit. Also where the route does not try Newton first (``newton_first`` 0)."""
+    sp = build_spatula(VARIANTS[:2], device="cpu")
+    st, ctl = sp.scene.state(), sp.scene.control()
+    ctl.set_displacement((0.0, 0.0, Z))
+    route = solver_route(sp.scene, newton_first=newton_first)
+    free = route.solve(st, ctl)
+    res = route.solve(st, ctl, newton_only=np.array([True, False]))
+    assert list(res.copy_converged) == [False, True] and res.copy_method[0] == "newton"
+    assert res.copy_iterations[0] <= (newton_first or route.newton.max_iter) and "relax" not in res.copy_reason[0]
+    assert "relax" in res.copy_method[1] and res.copy_method[1] == free.copy_method[1]
+    assert all(np.array_equal(a, b) for a, b in zip(_copy(res, sp, 1), _copy(free, sp, 1)))

@@ -164,6 +164,23 @@ def test_continuation_locates_C_and_D_where_the_protocol_bisects_them(coarse_run
     assert c["folds"][0]["kind"] == "max" and c["folds"][-1]["kind"] == "min"
 
 
+def test_newton_alone_locates_the_folds_as_the_relaxation_does(coarse_run):
+    """The Newton route solves a jump's bisection midpoints by Newton alone (``locate_solver``):
+    where Newton does not converge the midpoint counts as past the fold, with no relaxation. Its C
+    and D lie on the stable side of the continuation's folds (located to 1e-3 nm), within the
+    bisection's 0.05 nm, as the relaxation's bisection (coarse_run) finds them."""
+    from warpgecko.gecko.spatula_batch import run_batch
+
+    s, c, _ = _path(coarse_run)
+    r = run_batch([SpatulaParams(n_pad=100, n_shaft=10)], accuracy="fast", n_pad=100, n_shaft=10, du=5.0,
+                  progress=False)[0]
+    assert r["status"] == "ok", r["reason"]
+    tol = 0.05 + c["fold_C"]["bracket_u_nm"]
+    assert c["u_C_nm"] - tol <= r["u_jump_off_nm"] <= c["u_C_nm"] + 1e-3
+    assert c["u_D_nm"] - 1e-3 <= r["u_jump_to_contact_nm"] <= c["u_D_nm"] + tol
+    assert r["P_max_nN"] == pytest.approx(s["P_max_nN"], rel=1e-4)  # the pull branch, to the relaxation's tolerance
+
+
 def test_unstable_branch_is_continuous_and_joins_both_folds(coarse_run, tmp_path):
     out, _, s = coarse_run
     _, c, cols = _path(coarse_run)
@@ -299,3 +316,13 @@ def test_the_library_call_takes_the_mesh_of_its_settings(monkeypatch):
     with pytest.raises(Built):
         multiscale.spatula_pulloff(SpatulaParams(E=3.0), spatula_settings("fast"))
     assert (built[0].n_pad, built[0].n_shaft, built[0].E) == (150, 35, 3.0)
+
+
+def test_newton_alone_midpoints_need_the_newton_route():
+    """``locate_solver='newton'`` with relaxation alone is refused before any solve, naming the fix."""
+    from warpgecko.gecko.spatula_pulloff import Pulloff, PulloffConfig
+    from warpgecko.solvers.relaxation import Relaxation
+
+    sp = build_spatula(SpatulaParams(n_pad=20, n_shaft=4), device="cpu")
+    with pytest.raises(ValueError, match="locate_solver='route'"):
+        Pulloff(sp, Relaxation(sp.scene), PulloffConfig(locate_solver="newton"), progress=False).run()

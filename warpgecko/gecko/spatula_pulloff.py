@@ -21,7 +21,16 @@ A jump is a dynamic event: detected when a step moves some node by more than
 ``jump_factor`` |du| + ``jump_floor`` (a continuous branch moves with the clamp), located by
 bisection to ``locate_tol`` and recorded as a marked pair of rows, never as a path of equilibria.
 A bisection midpoint whose relaxation has moved that far from the last stable state is stopped
-there and counted past the fold (its settling on the far branch would only confirm the jump).
+there and counted past the fold (its settling on the far branch would only confirm the jump). With
+``locate_solver="newton"`` (the Newton route's setting, ``config_for``) a midpoint is Newton's alone,
+from the last stable state with the clamp's linear predictor, where Newton alone also took the step
+onto the last stable row before the jump: where it does not converge, the midpoint lies past the
+fold, and no relaxation runs (beyond a fold there is no equilibrium next to the stable branch for
+Newton to reach, while the relaxation creeps away from it slowly). Where that step needed the
+relaxation, the midpoints take the whole route: a pad mesh coarser than its peel zone advances its
+front by small jumps within a step, which Newton cannot follow and the relaxation crosses without
+moving as far as a jump (on the 100 + 10 mesh with 5 nm steps Newton alone put C 1 nm before the
+jump-off, at the first of them).
 On the pull branch a jump is the jump-off only if, under the full law, it leaves at most
 ``jump_off_adhered_fraction`` of the adhered length; a smaller loss is the peel front advancing by a
 jump of about one element (a mesh coarser than the ~1 nm the front needs), recorded as a
@@ -46,8 +55,9 @@ from .. import so3
 from ..state import State
 from ..progress import Progress
 from ..effects.adhesion import ATTRACTION
+from ..solvers.hybrid import RelaxThenNewton
 from ..solvers.result import NotConverged
-from ..validation import positive
+from ..validation import choice, positive
 
 
 @dataclass
@@ -85,11 +95,13 @@ class PulloffConfig:
     max_pull: float = 1000.0  # nm beyond B without release: an error
     push_back: bool = True  # after E, push back through D to B (False: stop at E)
     predictor_rows: int = 2  # rows of the branch a step's prediction extrapolates through (1-3)
+    locate_solver: str = "route"  # who solves a bisection midpoint: "route" (the whole solver) or "newton" (alone)
 
     def __post_init__(self):
         for name in ("du", "du_approach", "zip_fraction", "contact_gap", "release_gap", "jump_factor", "jump_floor",
                      "locate_tol", "P_tol", "jump_off_adhered_fraction"):
             positive(name, getattr(self, name))
+        choice("locate_solver", self.locate_solver, ("route", "newton"))
         if not (isinstance(self.predictor_rows, int) and self.predictor_rows in (1, 2, 3)):
             raise ValueError("predictor_rows (rows a step's prediction extrapolates through) must be 1, 2 or 3; "
                              f"got {self.predictor_rows!r}")
@@ -112,8 +124,10 @@ class PulloffResult:
 def config_for(du: float, solver: str) -> PulloffConfig:
     """The protocol's settings for a route (``solver_route``'s ``solver``) and step ``du`` (nm):
     relaxation alone starts each step from the quadratic prediction (fewer iterations), the Newton
-    route from the secant (from the quadratic one Newton failed on more steps, docs/benchmarks.md)."""
-    return PulloffConfig(du=du, predictor_rows=3 if solver == "relax" else 2)
+    route from the secant (from the quadratic one Newton failed on more steps, docs/benchmarks.md)
+    and solves the midpoints that locate a jump by Newton alone (``locate_solver``)."""
+    relax = solver == "relax"
+    return PulloffConfig(du=du, predictor_rows=3 if relax else 2, locate_solver="route" if relax else "newton")
 
 
 #: what ends one copy's run with its reason (in a batch the others go on); anything else is a bug
@@ -127,7 +141,8 @@ class Request:
     ``required``: a solve that fails ends the copy's run (else the protocol gets None: locating
     a jump); ``attraction``: the factor on the law's attraction (``ATTRACTION``); ``stop``: None or
     callable(the copy's positions, nm) -> reason, asked by a relaxation after each unconverged
-    chunk: a non-empty reason ends the copy's solve there, not converged (``Relaxation.solve``)."""
+    chunk: a non-empty reason ends the copy's solve there, not converged (``Relaxation.solve``);
+    ``newton_only``: the Newton route solves it by Newton first alone (``RelaxThenNewton.solve``)."""
 
     z: float
     guesses: tuple
@@ -135,6 +150,7 @@ class Request:
     required: bool
     attraction: float
     stop: object = None
+    newton_only: bool = False
 
 
 class CopyProtocol:
@@ -151,13 +167,15 @@ class CopyProtocol:
         self._phase_z = {}  # clamp displacement of the first solve of each phase of the bar, nm
 
     # ------------------------------------------------------------------ one equilibrium
-    def solve(self, z: float, guess, branch: str, required: bool = True, alternative=None, stop=None):
+    def solve(self, z: float, guess, branch: str, required: bool = True, alternative=None, stop=None,
+              newton_only: bool = False):
         """(generator) The equilibrium at clamp displacement z from ``guess`` (or ``alternative``,
         where its residual at z is smaller): a Row, or None where ``required`` is False and the
         solve did not converge. ``stop``: callable(copy's positions, nm) -> reason, asked by a
-        relaxation after each unconverged chunk (``Request.stop``)."""
+        relaxation after each unconverged chunk (``Request.stop``); ``newton_only``: see
+        ``Request``."""
         guesses = (guess,) if alternative is None else (guess, alternative)
-        row = yield Request(float(z), guesses, branch, required, self.attraction, stop)
+        row = yield Request(float(z), guesses, branch, required, self.attraction, stop, newton_only)
         if row is not None and self._bar is not None:
             self._tick(branch, z, f"{branch} z={z:8.2f} nm P={row.P:7.3f} nN it={row.iterations}")
         return row
@@ -286,9 +304,11 @@ class CopyProtocol:
                 # locate the jump: lo stays on the branch; a midpoint that jumps, or whose solve does
                 # not converge (the slowing down next to a fold), lies beyond it and is not recorded
                 lo, z_hi = last, new.z
+                newton_only = self.cfg.locate_solver == "newton" and last.solver == "newton"
                 while abs(z_hi - lo.z) > self.cfg.locate_tol:
                     z_mid = 0.5 * (lo.z + z_hi)
-                    mid = yield from self.solve(z_mid, lo.state, branch, required=False, stop=self._leaves(lo, z_mid))
+                    mid = yield from self.solve(z_mid, lo.state, branch, required=False, stop=self._leaves(lo, z_mid),
+                                                newton_only=newton_only)
                     if mid is None or jumps(lo, mid):
                         z_hi = 0.5 * (lo.z + z_hi)
                     else:
@@ -509,6 +529,9 @@ def drive(spatula, solver, protocols: list[CopyProtocol], state=None, cfg: Pullo
     if len(protocols) != B:
         raise ValueError(f"drive needs one protocol per copy ({B}); got {len(protocols)}")
     cfg = cfg or protocols[0].cfg
+    if any(p.cfg.locate_solver == "newton" for p in protocols) and not isinstance(solver, RelaxThenNewton):
+        raise ValueError(f"PulloffConfig.locate_solver='newton' needs the Newton route (RelaxThenNewton); "
+                         f"the solver is a {type(solver).__name__}: use locate_solver='route'")
     batch = _Batch(m)
     work = spatula.scene.state() if state is None else state.copy()
     initial = batch.split(work, range(B))
@@ -569,8 +592,9 @@ def solve_requests(spatula, solver, req: list, work, ctl, cfg: PulloffConfig, ba
     def stop(state) -> list[str]:
         x = state.positions()
         return [req[c].stop(x[batch.nodes[c]]) if c in stops else "" for c in range(B)]
+    alone = np.array([r is not None and r.newton_only for r in req])
     res = solver.solve(work, ctl, max_iter=limit if limit.any() else None, copies=asking,
-                       stop=stop if stops else None)
+                       stop=stop if stops else None, **({"newton_only": alone} if alone.any() else {}))
     ok = res.copy_converged
     measured = measure_copies(spatula, res.state, ctl, cfg)
     states = batch.split(res.state, [c for c in np.flatnonzero(asking) if ok[c]])

@@ -49,24 +49,29 @@ class RelaxThenNewton:
         """The tolerances of the solver that finishes a solve: Newton's, or the strict relaxation's."""
         return {"newton": self.newton.tolerances, "relaxation": self.strict.tolerances if self.strict else None}
 
-    def solve(self, state, control, max_iter: int | None = None, copies=None, stop=None) -> SolveResult:
+    def solve(self, state, control, max_iter: int | None = None, copies=None, stop=None,
+              newton_only=None) -> SolveResult:
         """The route for the copies ``copies`` (a boolean mask; default all), each on its own: a
         copy that Newton first converges is done; the others relax and go on to Newton, and the
         strict relaxation takes the copies Newton fails on. ``copy_method`` says per copy which
         solvers ran. ``max_iter``: the relaxations' iteration limit; ``stop``: passed to them
         (``Relaxation.solve``): a copy whose loose relaxation it stops ends its solve there, not
-        converged, without Newton."""
+        converged, without Newton. ``newton_only`` (a boolean mask; default none): copies whose
+        solve is Newton first alone (``newton_first`` iterations, or Newton's own limit where that
+        is 0): where it does not converge, the copy ends not converged and is not relaxed."""
         t0 = time.perf_counter()
         sc, m = self.scene, self.scene.model
         B = m.n_copies
         todo = copy_mask(copies, B)
+        alone = todo & (np.zeros(B, dtype=bool) if newton_only is None else copy_mask(newton_only, B))
         out = state.copy()
         stages = []  # (result, the copies it solved)
         left = todo.copy()
-        if self.newton_first:
-            first = self.newton.solve(state, control, max_iter=self.newton_first, copies=left)
-            stages.append((first, left.copy()))
-            left &= ~first.copy_converged
+        tried = left.copy() if self.newton_first else alone  # the copies Newton first runs on
+        if tried.any():
+            first = self.newton.solve(state, control, max_iter=self.newton_first or None, copies=tried)
+            stages.append((first, tried))
+            left &= ~first.copy_converged & ~alone
         method = ["newton" if todo[c] and not left[c] else "" for c in range(B)]
         spent = np.zeros(B, dtype=np.int64)  # the loose relaxation's iterations
         pre = None  # the loose relaxation's result
@@ -112,7 +117,7 @@ class RelaxThenNewton:
                 reason[c] = r.copy_reason[c]
                 if r is pre:
                     method[c] = pre.method
-                elif k > 0 or not self.newton_first:
+                elif k > 0 or not tried.any():
                     method[c] = f"{pre.method}+{r.method}"
                     if not pre.copy_converged[c]:
                         reason[c] = f"{pre.method} handed over to {r.method} ({pre.copy_reason[c]})" + \
