@@ -30,7 +30,10 @@ For each (shape, func, Params) this module builds
   block. ``opposite = (r, r2)`` declares that block r2's force is exactly minus block r's for every
   state (internal forces: the rod's f_j = -f_i, tau_b = -tau_a); then no thread runs for r2's rows:
   r's threads read the perturbation as ``zero[row of r] - zero[row of r2]``, whose adjoint writes
-  the negated rows to r2's destination as well;
+  the negated rows to r2's destination as well. ``force_rows``, a tuple of (block, comp), declares
+  the only local force components func can make nonzero (the paper's adhesion pushes its nodes
+  along the substrate normal alone): threads run for those rows only, the others' rows of the
+  tangent being exactly zero;
 * ``add_row_abs``: the Gershgorin row sums of every term's own blocks (the relaxation masses).
 """
 
@@ -61,7 +64,7 @@ SHAPES = {"edge": (False, False, True), "hinge": (True, True), "node": (False,)}
 
 
 @functools.cache
-def stencil_kernels(shape: str, func, params_type, dtype, opposite=None) -> SimpleNamespace:
+def stencil_kernels(shape: str, func, params_type, dtype, opposite=None, force_rows=None) -> SimpleNamespace:
     t = types(dtype)
     vec3, quat = t.vec3, t.quat
     Live = live_type(dtype)
@@ -71,8 +74,17 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None) -> Simp
         raise ValueError(f"opposite must be two local blocks r < r2 of a {shape!r} stencil (0..{n_blocks - 1}); "
                          f"got {opposite!r}")
     src, dst = opposite if opposite is not None else (-1, -1)
-    rows = 3 * (n_blocks - (opposite is not None))  # local force rows per term that threads compute
-    mod = module_name(f"{__name__}.{shape}.{func.key}" + (f".opp{src}{dst}" if opposite else ""), dtype)
+    every = [(b, c) for b in range(n_blocks) for c in range(3)]
+    if force_rows is not None and not (force_rows and set(force_rows) <= set(every)):
+        raise ValueError(f"force_rows must be (block, component) pairs of a {shape!r} stencil "
+                         f"(blocks 0..{n_blocks - 1}, components 0..2); got {force_rows!r}")
+    computed = [(b, c) for b, c in every if b != dst and (force_rows is None or (b, c) in force_rows)]
+    rows = len(computed)  # local force rows per term that threads compute
+    row_block = wp.constant(wp.types.vector(length=rows, dtype=wp.int32)(*[b for b, _ in computed]))
+    row_comp = wp.constant(wp.types.vector(length=rows, dtype=wp.int32)(*[c for _, c in computed]))
+    tag = (f".opp{src}{dst}" if opposite else "") + \
+        ("" if force_rows is None else ".rows" + "".join(f"{b}{c}" for b, c in computed))
+    mod = module_name(f"{__name__}.{shape}.{func.key}" + tag, dtype)
     kernel = wp.kernel(enable_backward=False, module=mod)
     differentiable = wp.kernel(enable_backward=True, module=mod)
 
@@ -85,14 +97,11 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None) -> Simp
 
     @wp.func(module=mod)
     def row_of(tid: int):
-        """(term, local block, component) of a stiffness thread (blocks skip ``opposite[1]``)."""
+        """(term, local block, component) of a stiffness thread (the rows computed: all but
+        ``opposite[1]``'s, and of ``force_rows`` only)."""
         s = tid // rows
-        k = (tid - s * rows) // 3
-        block = k
-        if wp.static(dst >= 0):
-            if k >= dst:
-                block = k + 1
-        return s, block, tid - s * rows - 3 * k
+        k = tid - s * rows
+        return s, row_block[k], row_comp[k]
 
     @wp.func(module=mod)
     def perturbation(zero: wp.array(dtype=vec3), slot: wp.array2d(dtype=wp.int32), s: int, block: int, b: int,

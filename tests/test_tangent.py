@@ -204,3 +204,32 @@ def test_bad_opposite_blocks_are_named(opposite):
     R = rod(wp.float64)
     with pytest.raises(ValueError, match="opposite must be two local blocks"):
         stencil_kernels("edge", R.stretch_shear, R.RodParams, wp.float64, opposite)
+
+
+@pytest.mark.parametrize("rows", [(), ((3, 0),), ((0, 3),)])
+def test_bad_force_rows_are_named(rows):
+    from warpgecko.kernels.rod import rod
+    from warpgecko.kernels.stencils import stencil_kernels
+
+    R = rod(wp.float64)
+    with pytest.raises(ValueError, match="force_rows must be"):
+        stencil_kernels("edge", R.stretch_shear, R.RodParams, wp.float64, None, rows)
+
+
+def test_declared_force_rows_are_the_only_nonzero_ones():
+    """The adhesion and the tip law declare the force components their laws can make nonzero
+    (``force_rows``); the per-row reference (every row) finds the others exactly zero, so the tangent
+    loses nothing by skipping them (the fused tangent's equality with it: above)."""
+    for name in ("spatula-paper", "spatula-consistent", "seta"):
+        scene, state = case(name)
+        for e in scene.effects:
+            for st in e.stencils():
+                declared = getattr(st, "force_rows", None)
+                if declared is None:
+                    continue
+                seen = 0
+                for _, block, comp, J in rowwise_rows(scene, state, True, only=st):
+                    if any(np.abs(Jb).max() > 0 for Jb in J):
+                        assert (block, comp) in declared, (name, block, comp)
+                        seen += 1
+                assert seen == len(declared), name  # and every declared row occurs at this state

@@ -93,8 +93,11 @@ class PadAdhesion(Effect):
         p.omega = wp.array(omega.astype(t.np), dtype=model.dtype, device=dev)
         self.params, self.edges, self.h, self.A_H, self.r0 = p, edges, h, A_H, r0
         self.quad_S = Sg
+        # the law pushes the nodes along the substrate normal z; the consistent moment is
+        # -dPi/dc d1 x z, in the substrate's plane
+        rows = ((0, 2), (1, 2)) + (((2, 0), (2, 1)) if self.variant == "consistent" else ())
         self._stencil = Stencil(model, "edge", self.kernels.pad_adhesion, p, edges, activation=ATTRACTION,
-                                columns=None if self.variant == "consistent" else (0, 1))
+                                columns=None if self.variant == "consistent" else (0, 1), force_rows=rows)
         self._gap = wp.zeros((n, len(xi)), dtype=model.dtype, device=dev)
         self._traction = wp.zeros((n, len(xi)), dtype=model.dtype, device=dev)
 

@@ -27,22 +27,25 @@ class Stencil:
     local blocks whose columns the tangent keeps (None = all; an effect with an approximate tangent
     drops some). ``opposite``: local blocks (r, r2) whose forces func returns as exact opposites
     for every state (internal forces), so that the tangent computes r's rows only and negates them
-    for r2. What a launch reads from the State and the Control is passed with it (``live``):
+    for r2. ``force_rows``: the (block, component) pairs of the only local force components func
+    can make nonzero (``kernels.stencils``; the tangent skips the others' rows, exactly zero).
+    What a launch reads from the State and the Control is passed with it (``live``):
     ``aux``, the key of a per-term integer array of ``State.aux``, and ``activation``, the name of
     a per-copy activation of the ``Control`` (``Control.activations``; a control without it, or
     none, means the activation's default 1), and the Control's ``hold`` (copies whose terms the
     forces launch skips)."""
 
     def __init__(self, model, shape: str, func, params, items, columns=None, aux: str | None = None,
-                 activation: str | None = None, opposite=None):
+                 activation: str | None = None, opposite=None, force_rows=None):
         self.model = model
         self.aux, self.activation = aux, activation
         self.shape = shape
         self.params = params
         self.items = wp.array(np.asarray(items, dtype=np.int32), dtype=wp.int32, device=model.device)
         self.n = len(self.items)
+        self.force_rows = None if force_rows is None else tuple((int(b), int(c)) for b, c in force_rows)
         self.k = stencil_kernels(shape, func, params._cls, model.dtype,
-                                 None if opposite is None else tuple(int(b) for b in opposite))
+                                 None if opposite is None else tuple(int(b) for b in opposite), self.force_rows)
         self.frame_blocks = SHAPES[shape]
         self.columns = columns
         self._work = None

@@ -69,7 +69,8 @@ class TipLawEffect(Effect):
             setattr(p, name.replace("_", ""), wp.array(np.array([getattr(law, name) for law in laws]).astype(t.np),
                                                       dtype=model.dtype, device=dev))
         self.params = p
-        self._stencil = Stencil(model, "node", self.kernels.tip_force, p, nodes, aux=AUX_KEY)
+        self._stencil = Stencil(model, "node", self.kernels.tip_force, p, nodes, aux=AUX_KEY,
+                                force_rows=((0, 2),))  # the law's force is along z
         self._switched = wp.zeros(1, dtype=wp.int32, device=dev)
 
     def stencils(self) -> list[Stencil]:
