@@ -10,7 +10,9 @@ except a root, blocks K_ep, K_pe with its parent p. Elimination from the leaves 
     D_e = K_ee - sum_children c U_c,        b'_e = b_e - sum_c u_c,
     y_e = D_e^-1 b'_e,   G_e = D_e^-1 K_ep,  U_e = K_pe G_e,   u_e = K_pe y_e,
 
-then from the roots to the leaves x_e = y_e - G_e x_p. det K = prod_e det D_e.
+then from the roots to the leaves x_e = y_e - G_e x_p. det K = prod_e det D_e. The matrix is
+eliminated once (``factor``: G, U and the factors of every D_e); each right-hand side then costs a
+sweep up (``forward``: b', y, u) and one down (``back``).
 
 The forest is cut into *chains* (a path whose inner supernodes have one child each), and chains
 into levels (a chain's parent chain sits one level up). One thread runs one chain serially; one
@@ -38,7 +40,7 @@ def tree_solve(dtype) -> SimpleNamespace:
     vec3 = t.vec3
     vec6 = wp.types.vector(6, dtype)
     mat66 = wp.types.matrix((6, 6), dtype)
-    mat67 = wp.types.matrix((6, 7), dtype)
+    vec6i = wp.types.vector(6, wp.int32)
     kernel = wp.kernel(enable_backward=False, module=module_name(__name__, dtype))
 
     @wp.struct
@@ -69,12 +71,15 @@ def tree_solve(dtype) -> SimpleNamespace:
         return M
 
     @wp.func
-    def eliminate(D: mat66, R: mat67, tiny: dtype, scale: vec6):
-        """D^-1 R by Gaussian elimination with partial pivoting; ok = 0 if a pivot is not above
-        tiny * scale[column]; the sign of det D. (Every loop has constant bounds, so that Warp
-        unrolls it and all indices are constants.)"""
+    def lu(D: mat66, tiny: dtype, scale: vec6):
+        """Gaussian elimination of D with partial pivoting: the eliminated D (its upper triangle),
+        the multipliers L[i, k] and the row piv[k] swapped with k at step k, for ``substitute``;
+        ok = 0 if a pivot is not above tiny * scale[column]; the sign of det D. (Every loop has
+        constant bounds, so that Warp unrolls it and all indices are constants.)"""
         ok = int(1)
         sign = int(1)
+        L = mat66()
+        piv = vec6i()
         for k in range(6):
             p = k
             best = wp.abs(D[k, k])
@@ -88,6 +93,7 @@ def tree_solve(dtype) -> SimpleNamespace:
                 pass
             else:
                 ok = 0
+            piv[k] = p
             if p != k:
                 sign = -sign
                 for i in range(6):
@@ -96,50 +102,55 @@ def tree_solve(dtype) -> SimpleNamespace:
                             tmp = D[k, j]
                             D[k, j] = D[i, j]
                             D[i, j] = tmp
-                        for j in range(7):
-                            tmp = R[k, j]
-                            R[k, j] = R[i, j]
-                            R[i, j] = tmp
-            piv = D[k, k]
-            if piv < dtype(0.0):
+            pv = D[k, k]
+            if pv < dtype(0.0):
                 sign = -sign
-            inv = dtype(1.0) / piv
+            inv = dtype(1.0) / pv
             for i in range(6):
                 if i > k:
                     f = D[i, k] * inv
+                    L[i, k] = f
                     for j in range(6):
                         if j > k:
                             D[i, j] = D[i, j] - f * D[k, j]
-                    for j in range(7):
-                        R[i, j] = R[i, j] - f * R[k, j]
+        return D, L, piv, ok, sign
+
+    @wp.func
+    def substitute(D: mat66, L: mat66, piv: vec6i, b: vec6):
+        """D^-1 b from the factors of ``lu``: the row swaps and eliminations of its steps, then back
+        substitution."""
+        for k in range(6):
+            p = piv[k]
+            for i in range(6):
+                if i == p:
+                    if i != k:
+                        tmp = b[k]
+                        b[k] = b[i]
+                        b[i] = tmp
+            for i in range(6):
+                if i > k:
+                    b[i] = b[i] - L[i, k] * b[k]
         for kk in range(6):
             k = 5 - kk
             inv = dtype(1.0) / D[k, k]
-            for j in range(7):
-                acc = R[k, j]
-                for i in range(6):
-                    if i > k:
-                        acc = acc - D[k, i] * R[i, j]
-                R[k, j] = acc * inv
-        return R, ok, sign
+            acc = b[k]
+            for i in range(6):
+                if i > k:
+                    acc = acc - D[k, i] * b[i]
+            b[k] = acc * inv
+        return b
 
     @kernel
-    def factor(f: Forest, blocks: wp.array(dtype=vec3), rhs: wp.array(dtype=vec3), first: int, tiny: dtype,
-               G: wp.array(dtype=mat66), y: wp.array(dtype=vec6), U: wp.array(dtype=mat66), u: wp.array(dtype=vec6),
-               ok: wp.array(dtype=wp.int32), sign: wp.array(dtype=wp.int32)):
-        """Eliminate the chains level_chains[first + tid], leaf end first."""
+    def factor(f: Forest, blocks: wp.array(dtype=vec3), first: int, tiny: dtype, G: wp.array(dtype=mat66),
+               U: wp.array(dtype=mat66), Df: wp.array(dtype=mat66), Lf: wp.array(dtype=mat66),
+               piv: wp.array(dtype=vec6i), ok: wp.array(dtype=wp.int32), sign: wp.array(dtype=wp.int32)):
+        """Eliminate the chains level_chains[first + tid], leaf end first (the matrix alone)."""
         c = f.level_chains[first + wp.tid()]
         for m in range(f.chain_start[c], f.chain_start[c + 1]):
             e = f.members[m]
             D = gather(blocks, f.diag, e)
-            b = vec6()
             for a in range(2):
-                g = f.groups[e, a]
-                if g >= 0:
-                    r = rhs[g]
-                    for i in range(3):
-                        b[3 * a + i] = r[i]
-                else:
+                if f.groups[e, a] < 0:
                     for i in range(3):
                         D[3 * a + i, 3 * a + i] = dtype(1.0)
             scale = vec6()
@@ -147,33 +158,47 @@ def tree_solve(dtype) -> SimpleNamespace:
                 for i in range(6):
                     scale[j] = wp.max(scale[j], wp.abs(D[i, j]))
             for k in range(f.child_start[e], f.child_start[e + 1]):
-                ch = f.child[k]
-                D = D - U[ch]
-                b = b - u[ch]
+                D = D - U[f.child[k]]
+            De, Le, pe, good, sg = lu(D, tiny, scale)
             p = f.parent[e]
-            R = mat67()
+            Ge = mat66()
             if p >= 0:
                 Kep = gather(blocks, f.up, e)
-                for i in range(6):
-                    for j in range(6):
-                        R[i, j] = Kep[i, j]
-            for i in range(6):
-                R[i, 6] = b[i]
-            R, good, sg = eliminate(D, R, tiny, scale)
-            Ge = mat66()
-            ye = vec6()
-            for i in range(6):
-                ye[i] = R[i, 6]
                 for j in range(6):
-                    Ge[i, j] = R[i, j]
+                    col = substitute(De, Le, pe, vec6(Kep[0, j], Kep[1, j], Kep[2, j], Kep[3, j], Kep[4, j], Kep[5, j]))
+                    for i in range(6):
+                        Ge[i, j] = col[i]
             G[e] = Ge
-            y[e] = ye
+            Df[e] = De
+            Lf[e] = Le
+            piv[e] = pe
             ok[e] = good
             sign[e] = sg
             if p >= 0:
-                Kpe = gather(blocks, f.down, e)
-                U[e] = Kpe @ Ge
-                u[e] = Kpe @ ye
+                U[e] = gather(blocks, f.down, e) @ Ge
+
+    @kernel
+    def forward(f: Forest, blocks: wp.array(dtype=vec3), rhs: wp.array(dtype=vec3), first: int,
+                Df: wp.array(dtype=mat66), Lf: wp.array(dtype=mat66), piv: wp.array(dtype=vec6i),
+                y: wp.array(dtype=vec6), u: wp.array(dtype=vec6)):
+        """The right-hand side's elimination along the chains level_chains[first + tid], leaf end
+        first, with the factors of ``factor``."""
+        c = f.level_chains[first + wp.tid()]
+        for m in range(f.chain_start[c], f.chain_start[c + 1]):
+            e = f.members[m]
+            b = vec6()
+            for a in range(2):
+                g = f.groups[e, a]
+                if g >= 0:
+                    r = rhs[g]
+                    for i in range(3):
+                        b[3 * a + i] = r[i]
+            for k in range(f.child_start[e], f.child_start[e + 1]):
+                b = b - u[f.child[k]]
+            ye = substitute(Df[e], Lf[e], piv[e], b)
+            y[e] = ye
+            if f.parent[e] >= 0:
+                u[e] = gather(blocks, f.down, e) @ ye
 
     @kernel
     def back(f: Forest, first: int, G: wp.array(dtype=mat66), y: wp.array(dtype=vec6), xs: wp.array(dtype=vec6),
@@ -217,5 +242,5 @@ def tree_solve(dtype) -> SimpleNamespace:
                         worst = dtype(1.0e300)
         out[g] = worst
 
-    return SimpleNamespace(Forest=Forest, factor=factor, back=back, backward_error=backward_error, vec6=vec6,
-                           mat66=mat66)
+    return SimpleNamespace(Forest=Forest, factor=factor, forward=forward, back=back, backward_error=backward_error,
+                           vec6=vec6, vec6i=vec6i, mat66=mat66)

@@ -16,7 +16,7 @@ import scipy.sparse.linalg as spla
 import warp as wp
 
 from helpers import branched_network, branched_scene
-from test_tangent import NAMES, case
+from test_tangent import NAMES, case, strained
 from warpgecko import Clamp, Elasticity, Material, Model, Newton, PointLoad, RodNetwork, Scene, Section
 from warpgecko.cantilever import cantilever
 from warpgecko.solvers.linear import LinearSolver, NotATree, TreeSolver
@@ -63,6 +63,32 @@ def test_tree_solve_matches_sparse_lu(name, exact):
         if name == "cantilever":  # both solvers within ~1e-13 of the reference: compare them directly
             assert err_lu <= 1e-12 and rel(x_tree, x_lu) <= 1e-12
     assert lin.fallbacks == 0  # every solve above came from the tree elimination
+
+
+@pytest.mark.parametrize("name", ["tree", "seta"])
+def test_one_factorization_serves_many_right_hand_sides(name):
+    """``factor_copies`` eliminates the tangent once, at its first right-hand side; every later one
+    costs a substitution, bit for bit the solution of a fresh elimination of K, and a solve after
+    another matrix was factored in between eliminates K again."""
+    scene, state = case(name)
+    lin = LinearSolver(scene)
+    K = stiffness(scene, state, True)
+    m = scene.model
+    rng = np.random.default_rng(2)
+    rhs = [rng.normal(size=len(lin.free)) for _ in range(3)]
+    solve = lin.factor_copies(K)
+    before = lin.tree.factorizations
+    first = [solve(b)[0] for b in rhs[:2]]
+    assert lin.tree.factorizations == before + 1
+    other = stiffness(scene, strained(scene, rng, 1.0, 0.01), True)
+    lin.solve(other, rhs[0])  # another matrix factored in between: the next solve eliminates K again
+    first.append(solve(rhs[2])[0])
+    assert lin.tree.factorizations == before + 3
+    blocks = wp.array(np.ascontiguousarray(K.data).reshape(-1, 3), dtype=m.types.vec3)
+    for b, x in zip(rhs, first):
+        full = np.zeros(m.n_dofs)
+        full[lin.free] = b
+        assert np.array_equal(lin.tree.solve(blocks, full).x[lin.free], x)
 
 
 def test_structure_cantilever_tree_seta():

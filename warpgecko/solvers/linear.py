@@ -93,6 +93,8 @@ class TreeSolver:
         self.forest = f
         n = max(S, 1)
         self._G, self._U = wp.zeros(n, dtype=kern.mat66, device=dev), wp.zeros(n, dtype=kern.mat66, device=dev)
+        self._Df, self._Lf = wp.zeros(n, dtype=kern.mat66, device=dev), wp.zeros(n, dtype=kern.mat66, device=dev)
+        self._piv = wp.zeros(n, dtype=kern.vec6i, device=dev)
         self._y, self._u, self._xs = (wp.zeros(n, dtype=kern.vec6, device=dev) for _ in range(3))
         self._ok, self._sign = wp.zeros(n, dtype=wp.int32, device=dev), wp.zeros(n, dtype=wp.int32, device=dev)
         self._rhs = wp.zeros(pat.n_groups, dtype=t.vec3, device=dev)
@@ -101,31 +103,56 @@ class TreeSolver:
         self._group_free = i32(np.concatenate([scene.node_free, scene.frame_free]))
         self._error = wp.zeros(pat.n_groups, dtype=m.dtype, device=dev)
         self.tiny = m.dtype(PIVOT_EPS * float(np.finfo(t.np).eps))
+        self._factored = None  # (the blocks factored, per copy ok, det sign)
+        self.factorizations = 0  # matrices eliminated (each then serves any number of right-hand sides)
 
-    def solve(self, blocks: wp.array, rhs: np.ndarray) -> TreeSolution:
-        """Solve K_ff x_f = rhs_f for every copy: ``blocks`` as ``TangentPattern.assemble`` returns
-        them, ``rhs`` over all DOFs (n_dofs; its clamped entries are ignored)."""
+    def factor(self, blocks: wp.array) -> None:
+        """Eliminate ``blocks`` (as ``TangentPattern.assemble`` returns them) for every copy; then
+        ``substitute`` solves with them (until the next ``factor``)."""
+        m, kern, f, dev = self.scene.model, self._k, self.forest, self.scene.model.device
+        for lv in reversed(range(len(self.level_sizes))):
+            wp.launch(kern.factor, dim=self.level_sizes[lv], device=dev,
+                      inputs=[f, blocks, int(self.level_first[lv]), self.tiny],
+                      outputs=[self._G, self._U, self._Df, self._Lf, self._piv, self._ok, self._sign])
+        B, S = m.n_copies, self.n_supernodes
+        ok = np.bincount(self.copy_of, weights=self._ok.numpy()[:S] == 0, minlength=B) == 0
+        sign = 1 - 2 * (np.bincount(self.copy_of, weights=self._sign.numpy()[:S] < 0, minlength=B) % 2)
+        self._factored = (blocks, ok, sign.astype(np.int64))
+        self.factorizations += 1
+
+    def factored(self, blocks: wp.array) -> bool:
+        """Whether the last ``factor`` was of ``blocks``."""
+        return self._factored is not None and self._factored[0] is blocks
+
+    def substitute(self, rhs: np.ndarray) -> TreeSolution:
+        """Solve K_ff x_f = rhs_f for every copy with the last ``factor``'s matrix, ``rhs`` over all
+        DOFs (n_dofs; its clamped entries are ignored)."""
+        if self._factored is None:
+            raise RuntimeError("TreeSolver.substitute before factor")
+        blocks, ok, sign = self._factored
         m, kern, f, dev = self.scene.model, self._k, self.forest, self.scene.model.device
         self._rhs.assign(np.asarray(rhs, dtype=m.types.np).reshape(-1, 3))
         self._x.zero_()
         for lv in reversed(range(len(self.level_sizes))):
-            wp.launch(kern.factor, dim=self.level_sizes[lv], device=dev,
-                      inputs=[f, blocks, self._rhs, int(self.level_first[lv]), self.tiny],
-                      outputs=[self._G, self._y, self._U, self._u, self._ok, self._sign])
+            wp.launch(kern.forward, dim=self.level_sizes[lv], device=dev,
+                      inputs=[f, blocks, self._rhs, int(self.level_first[lv]), self._Df, self._Lf, self._piv],
+                      outputs=[self._y, self._u])
         for lv in range(len(self.level_sizes)):
             wp.launch(kern.back, dim=self.level_sizes[lv], device=dev,
                       inputs=[f, int(self.level_first[lv]), self._G, self._y], outputs=[self._xs, self._x])
         wp.launch(kern.backward_error, dim=self.pattern.n_groups, device=dev,
                   inputs=[self._indptr, self._indices, blocks, self._x, self._rhs, self._group_free],
                   outputs=[self._error])
-        B, S = m.n_copies, self.n_supernodes
-        ok = np.bincount(self.copy_of, weights=self._ok.numpy()[:S] == 0, minlength=B) == 0
-        sign = 1 - 2 * (np.bincount(self.copy_of, weights=self._sign.numpy()[:S] < 0, minlength=B) % 2)
         err = self._error.numpy()
         N = m.n_nodes
         error = np.maximum(np.maximum.reduceat(err[:N], self._node_start),
                            np.maximum.reduceat(err[N:], self._frame_start))
-        return TreeSolution(self._x.numpy().astype(np.float64).ravel(), ok, sign.astype(np.int64), error)
+        return TreeSolution(self._x.numpy().astype(np.float64).ravel(), ok.copy(), sign.copy(), error)
+
+    def solve(self, blocks: wp.array, rhs: np.ndarray) -> TreeSolution:
+        """Solve K_ff x_f = rhs_f for every copy: ``factor(blocks)``, then ``substitute(rhs)``."""
+        self.factor(blocks)
+        return self.substitute(rhs)
 
 
 class LinearSolver:
@@ -192,15 +219,19 @@ class LinearSolver:
 
     def factor_copies(self, K):
         """A solver rhs -> (dq_f, ok per copy) of K_ff dq_f = rhs for several right-hand sides with
-        one tangent: the tree elimination (O(n), repeated per right-hand side) where it applies,
+        one tangent: the tree elimination (O(n); the matrix eliminated once, then a substitution per
+        right-hand side) where it applies,
         with SuperLU for the copies whose tree solve is refused; else one SuperLU factorization per
         copy."""
         B = len(self._copy_free)
         if self.tree is not None and self._in_layout(K):
             lus = {}
+            m = self.scene.model
+            data = np.ascontiguousarray(K.data, dtype=m.types.np).reshape(-1, 3)
+            blocks = wp.array(data, dtype=m.types.vec3, device=m.device, copy=not wp.get_device(m.device).is_cpu)
 
             def tree(rhs):
-                dq, ok = self._tree_solve(K, rhs)
+                dq, ok = self._tree_solve(blocks, rhs)
                 redo = [c for c in np.flatnonzero(~ok)]
                 if redo:
                     self.fallbacks += len(redo)
@@ -234,13 +265,14 @@ class LinearSolver:
 
         return solve
 
-    def _tree_solve(self, K, rhs):
-        m = self.scene.model
-        full = np.zeros(m.n_dofs)
+    def _tree_solve(self, blocks, rhs):
+        """The tree solve with the tangent's ``blocks`` (eliminated once, at their first right-hand
+        side, again only if another matrix was factored in between)."""
+        full = np.zeros(self.scene.model.n_dofs)
         full[self.free] = rhs
-        data = np.ascontiguousarray(K.data, dtype=m.types.np).reshape(-1, 3)
-        blocks = wp.array(data, dtype=m.types.vec3, device=m.device, copy=not wp.get_device(m.device).is_cpu)
-        sol = self.tree.solve(blocks, full)
+        if not self.tree.factored(blocks):
+            self.tree.factor(blocks)
+        sol = self.tree.substitute(full)
         x = sol.x[self.free]
         return x, sol.ok & (sol.backward_error <= BACKWARD_ERROR) & self._finite(x)
 
