@@ -181,11 +181,15 @@ def test_from_the_shell_the_checks_need_no_warp(name, flag, tmp_path):
 def test_an_interrupted_run_says_so_in_one_line_and_leaves_nothing(sig, rc, tmp_path):
     """A run interrupted a second after its staging folder appears. The run is the 100 + 10 spatula
     (about a minute): the 40 + 8 one this test used fails at its first touch within a second or two
-    (its relaxation "too slow", a coarse-mesh limit), so the signal raced the failure."""
+    (its relaxation "too slow", a coarse-mesh limit), so the signal raced the failure. The child
+    gets SIGINT's default action: a pytest started in the background by a shell (``pytest &``)
+    ignores SIGINT, its children inherit that, and the run went on to its end (rc 0, or the
+    timeout below)."""
     out = tmp_path / "a" / "b"
     proc = subprocess.Popen([sys.executable, str(SCENARIOS / "spatula_pulloff.py"), "--out", str(out), "--n-pad", "100",
                              "--n-shaft", "10", "--du", "5", "--device", "cpu", "--quiet"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 120
     staging = lambda: list((tmp_path / "a").glob(".b.staging-*")) if (tmp_path / "a").exists() else []  # noqa: E731
     while not staging() and time.time() < deadline and proc.poll() is None:
