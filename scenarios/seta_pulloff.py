@@ -43,7 +43,10 @@ def parser():
                     help="relaxation tolerance on the residual, relative to the spatula's P_max")
     ap.add_argument("--newton-first", type=cli.positive(int, "--newton-first", zero_ok=True), default=0,
                     help="--solver newton: Newton iterations tried from the step's predictor before the relaxation "
-                         "(0: none; docs/benchmarks.md compares)")
+                         "at every solve, also after the first tip switches (0: none; docs/benchmarks.md compares)")
+    ap.add_argument("--newton-first-attached", type=cli.positive(int, "--newton-first-attached", zero_ok=True),
+                    help="--solver newton: Newton iterations tried first until the first tip switches (0: none; "
+                         "default: the preset's, 25)")
     ap.add_argument("--spatula", metavar="DIR",
                     help="reuse the spatula result in DIR (its spatula_pulloff.json with the fitted tip law); "
                          "default: run the spatula first, into OUT/spatula")
@@ -78,7 +81,8 @@ def main(argv=None) -> int:
     from warpgecko.gecko.presets import seta_preset, spatula_settings
 
     settings = dict(seta_preset(args.soft), solver=args.solver, tol=args.tol, newton_first=args.newton_first)
-    settings.update({k: v for k, v in (("du", args.du), ("u_max", args.u_max)) if v is not None})
+    settings.update({k: v for k, v in (("du", args.du), ("u_max", args.u_max),
+                                       ("newton_first_attached", args.newton_first_attached)) if v is not None})
     stored = cli.read_spatula(ap, args.spatula) if args.spatula else None
     if stored is not None:
         cli.check_u_max(ap, settings["u_max"], stored["law"], stored["path"])

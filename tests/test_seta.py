@@ -60,3 +60,30 @@ def test_soft_seta_pull_through_many_releases_stays_finite(law):
 def law_H():
     import json
     return json.loads(DATA.read_text())["H_sp_nm"]
+
+
+def test_newton_first_until_the_first_tip_switches(law):
+    """``SetaConfig.newton_first_attached``: the route tries Newton first at every solve until the
+    first tip switches, never after; the curve is the relaxation-first route's (the same tips
+    attached at every solve, P to 1e-9 of its maximum)."""
+    ss = build_seta_scene(SetaParams(H_sp=law_H(), n_per_branch=2), law, device="cpu")
+    cfg = dict(du=300.0, u_max=6000.0)
+    solver = solver_route(ss.scene, **route_settings(seta_preset()))
+    calls = []
+    solve = solver.solve
+
+    def spy(state, control, **kw):
+        calls.append(kw.get("newton_first", solver.newton_first))
+        return solve(state, control, **kw)
+    solver.solve = spy
+    res = SetaPulloff(ss, solver, SetaConfig(**cfg, newton_first_attached=25), progress=False).run()
+    solver.solve = solve
+    ref = SetaPulloff(ss, solver, SetaConfig(**cfg), progress=False).run()
+    first = next(k for k, r in enumerate(res.rows) if r.switched)
+    assert 0 < first < len(res.rows) - 1
+    assert calls[:first + 1] == [25] * (first + 1) and set(calls[first + 1:]) == {0}
+    assert [r.n_attached for r in res.rows] == [r.n_attached for r in ref.rows]
+    P_max = max(r.P for r in ref.rows)
+    assert max(abs(a.P - b.P) for a, b in zip(res.rows, ref.rows)) <= 1e-9 * P_max
+    with pytest.raises(ValueError, match="newton_first_attached"):
+        SetaPulloff(ss, Relaxation(ss.scene), SetaConfig(newton_first_attached=25))

@@ -21,9 +21,10 @@ SPATULA = {
     "reference": {"n_pad": 600, "n_shaft": 70, "du": 2.0, **_ROUTE},
 }
 
-# the seta: the same route without Newton first (on the soft seta it found other release cascades
-# than relaxation, docs/benchmarks.md); displacement step du and end u_max in nm
-_SETA_ROUTE = dict(_ROUTE, newton_first=0)
+# the seta: the same route without Newton first once a tip has switched (on the soft seta it then
+# found other release cascades than relaxation, docs/benchmarks.md), with it before
+# (``newton_first_attached``, ``seta_pulloff.SetaConfig``); displacement step du and end u_max in nm
+_SETA_ROUTE = dict(_ROUTE, newton_first=0, newton_first_attached=25)
 SETA = {
     "stiff": {"soft": False, "du": 20.0, "u_max": 10000.0, **_SETA_ROUTE},
     "soft": {"soft": True, "du": 100.0, "u_max": 60000.0, **_SETA_ROUTE},
@@ -37,7 +38,8 @@ def spatula_preset(accuracy: str) -> dict:
 
 
 def seta_preset(soft: bool = False) -> dict:
-    """Settings of the stiff or the ``soft`` seta: step ``du`` and end ``u_max`` (nm) and the route."""
+    """Settings of the stiff or the ``soft`` seta: step ``du`` and end ``u_max`` (nm), the route, and
+    ``newton_first_attached`` (Newton iterations tried first until the first tip switches)."""
     return dict(SETA["soft" if soft else "stiff"])
 
 

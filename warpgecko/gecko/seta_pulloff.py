@@ -22,6 +22,7 @@ from ..effects.tip_law import TipLawEffect
 from ..progress import Progress
 from ..scene import Scene
 from .seta import Seta, SetaParams, build_seta
+from ..solvers.hybrid import RelaxThenNewton
 from ..solvers.result import NotConverged
 from .tip_law import TipLaw, tip_laws
 from ..validation import positive, positive_int
@@ -75,11 +76,15 @@ class SetaConfig:
     # slow (docs/benchmarks.md), so the curve ends at the release by default
     steps_after_release: int = 0
     max_cascade: int = 2000
+    # Newton iterations the Newton route tries first at each solve until the first tip switches
+    # (0: never); from then on its own setting (the presets: relaxation first)
+    newton_first_attached: int = 0
 
     def __post_init__(self):
         positive("du (nm)", self.du)
         positive("u_max (nm)", self.u_max)
         self.steps_after_release = positive_int("steps_after_release", self.steps_after_release, minimum=0)
+        self.newton_first_attached = positive_int("newton_first_attached", self.newton_first_attached, minimum=0)
 
 
 @dataclass
@@ -92,10 +97,21 @@ class SetaResult:
 
 
 class SetaPulloff:
+    """The protocol of the module docstring with ``solver`` (``Relaxation`` or the Newton route
+    ``RelaxThenNewton``). Until the first tip switches, every tip holds on to its attached branch
+    and the route may try Newton first (``SetaConfig.newton_first_attached``): there it lands where
+    the relaxation does (docs/benchmarks.md, both setae). Afterwards released tips sit on the
+    falling D-E branch of their law, a step can have several equilibria, and the route's own
+    setting (relaxation first in the presets) decides."""
+
     def __init__(self, ss: SetaScene, solver, config: SetaConfig | None = None, progress=True):
         self.ss, self.solver, self.cfg = ss, solver, config or SetaConfig()
+        if self.cfg.newton_first_attached and not isinstance(solver, RelaxThenNewton):
+            raise ValueError("SetaConfig.newton_first_attached needs the Newton route (RelaxThenNewton); the solver "
+                             f"is a {type(solver).__name__}: use newton_first_attached=0")
         self.ctl = ss.scene.control()
         self.progress = progress
+        self._switched = False  # a tip has switched (released or re-attached) in this run
 
     def _P(self, state) -> float:
         (R, _), = self.ss.scene.reactions(state, self.ctl)
@@ -105,13 +121,15 @@ class SetaPulloff:
         """Equilibrium at u with the event loop; appends the rows, returns the final state."""
         self.ctl.set_displacement((0.0, 0.0, u))
         for _ in range(self.cfg.max_cascade):
-            res = self.solver.solve(state, self.ctl)
+            first = self.cfg.newton_first_attached
+            res = self.solver.solve(state, self.ctl, **({"newton_first": first} if first and not self._switched else {}))
             if not res.converged:
                 raise NotConverged(f"{res.method} failed at u = {u:.3f} nm: {res.message}")
             state = res.state
             n_att = int(self.ss.tips.attached(state).sum())
             P = self._P(state)
             switched = self.ss.scene.update_events(state)
+            self._switched |= bool(switched)
             rows.append(SetaRow(u, P, n_att, "cascade" if switched else "pull", state.copy() if switched else state,
                                 res.iterations, res.max_residual, switched))
             if switched == 0:
@@ -121,6 +139,7 @@ class SetaPulloff:
     def run(self, state=None) -> SetaResult:
         t0 = time.perf_counter()
         state = self.ss.scene.state() if state is None else state
+        self._switched = False
         rows: list[SetaRow] = []
         # the bar's plan: the steps to u_max, cut to the steps after the release once it comes
         bar = Progress("seta pull-off", {"pull": int(np.ceil(self.cfg.u_max / self.cfg.du)) + 1},

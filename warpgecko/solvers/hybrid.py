@@ -50,7 +50,7 @@ class RelaxThenNewton:
         return {"newton": self.newton.tolerances, "relaxation": self.strict.tolerances if self.strict else None}
 
     def solve(self, state, control, max_iter: int | None = None, copies=None, stop=None,
-              newton_only=None) -> SolveResult:
+              newton_only=None, newton_first: int | None = None) -> SolveResult:
         """The route for the copies ``copies`` (a boolean mask; default all), each on its own: a
         copy that Newton first converges is done; the others relax and go on to Newton, and the
         strict relaxation takes the copies Newton fails on. ``copy_method`` says per copy which
@@ -58,8 +58,10 @@ class RelaxThenNewton:
         (``Relaxation.solve``): a copy whose loose relaxation it stops ends its solve there, not
         converged, without Newton. ``newton_only`` (a boolean mask; default none): copies whose
         solve is Newton first alone (``newton_first`` iterations, or Newton's own limit where that
-        is 0): where it does not converge, the copy ends not converged and is not relaxed."""
+        is 0): where it does not converge, the copy ends not converged and is not relaxed.
+        ``newton_first``: this solve's Newton iterations tried first (default the route's own)."""
         t0 = time.perf_counter()
+        nf = self.newton_first if newton_first is None else positive_int("newton_first", newton_first, minimum=0)
         sc, m = self.scene, self.scene.model
         B = m.n_copies
         todo = copy_mask(copies, B)
@@ -67,9 +69,9 @@ class RelaxThenNewton:
         out = state.copy()
         stages = []  # (result, the copies it solved)
         left = todo.copy()
-        tried = left.copy() if self.newton_first else alone  # the copies Newton first runs on
+        tried = left.copy() if nf else alone  # the copies Newton first runs on
         if tried.any():
-            first = self.newton.solve(state, control, max_iter=self.newton_first or None, copies=tried)
+            first = self.newton.solve(state, control, max_iter=nf or None, copies=tried)
             stages.append((first, tried))
             left &= ~first.copy_converged & ~alone
         method = ["newton" if todo[c] and not left[c] else "" for c in range(B)]
