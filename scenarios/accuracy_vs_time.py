@@ -53,8 +53,8 @@ def parser():
                     help="take the reference from an earlier run's accuracy_vs_time.json instead of running it "
                          "(default: run it)")
     ap.add_argument("--merge", nargs="*", default=[], metavar="JSON",
-                    help="add the rows of earlier runs (their accuracy_vs_time.json, same device) to this one's; "
-                         "default: none")
+                    help="add the rows of earlier runs (their accuracy_vs_time.json, same device) to this one's, "
+                         "but for the settings this run ran again; default: none")
     return ap
 
 
@@ -128,10 +128,12 @@ def main(argv=None) -> int:
     if not rows[0]["ok"]:
         print("the reference run failed:", rows[0]["message"], file=sys.stderr)
         return 1
-    for path in args.merge:  # rows of earlier runs (other meshes, other machines' time is not mixed)
-        with open(path) as fh:
+    ran = {setting_key(r) for r in rows[1:]}
+    for path in args.merge:  # rows of earlier runs (other meshes; other machines' time is not mixed, and a
+        with open(path) as fh:  # setting this run ran again is this run's)
             rows += [dict(r, family=r["family"] if r["family"] != "reference" else "newton")
-                     for r in json.load(fh)["rows"] if r["device"] == device and r != rows[0]]
+                     for r in json.load(fh)["rows"] if r["device"] == device and r != rows[0]
+                     and setting_key(r) not in ran]
     rows = [r for r in rows if r["family"] != "preset" or matches_preset(r) == r["preset"]]  # drop stale presets
     for r in rows:
         r["preset"] = matches_preset(r)
@@ -153,6 +155,11 @@ def main(argv=None) -> int:
         else:
             print(f"{r['family']:10s}{s:36s}{'failed':>11s}{'':>22s}{r['wall_s']:9.1f}  {r['message'][:60]}")
     return 0
+
+
+def setting_key(row) -> tuple:
+    """What a row ran: its family, preset, solver, method, mesh, tolerance and precision."""
+    return tuple(row.get(k) for k in ("family", "preset", "solver", "method", "n_pad", "n_shaft", "tol", "dtype", "du_nm"))
 
 
 def matches_preset(row) -> str:
