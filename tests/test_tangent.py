@@ -224,7 +224,7 @@ def test_declared_force_rows_are_the_only_nonzero_ones():
         scene, state = case(name)
         for e in scene.effects:
             for st in e.stencils():
-                declared = getattr(st, "force_rows", None)
+                declared = st.force_rows
                 if declared is None:
                     continue
                 seen = 0

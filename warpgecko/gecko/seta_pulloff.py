@@ -111,7 +111,6 @@ class SetaPulloff:
                              f"is a {type(solver).__name__}: use newton_first_attached=0")
         self.ctl = ss.scene.control()
         self.progress = progress
-        self._switched = False  # a tip has switched (released or re-attached) in this run
 
     def _P(self, state) -> float:
         (R, _), = self.ss.scene.reactions(state, self.ctl)
@@ -120,16 +119,16 @@ class SetaPulloff:
     def step(self, u: float, state, rows: list[SetaRow]):
         """Equilibrium at u with the event loop; appends the rows, returns the final state."""
         self.ctl.set_displacement((0.0, 0.0, u))
+        first = self.cfg.newton_first_attached
         for _ in range(self.cfg.max_cascade):
-            first = self.cfg.newton_first_attached
-            res = self.solver.solve(state, self.ctl, **({"newton_first": first} if first and not self._switched else {}))
+            attached = first and not any(r.switched for r in rows)  # no tip has switched in this run yet
+            res = self.solver.solve(state, self.ctl, **({"newton_first": first} if attached else {}))
             if not res.converged:
                 raise NotConverged(f"{res.method} failed at u = {u:.3f} nm: {res.message}")
             state = res.state
             n_att = int(self.ss.tips.attached(state).sum())
             P = self._P(state)
             switched = self.ss.scene.update_events(state)
-            self._switched |= bool(switched)
             rows.append(SetaRow(u, P, n_att, "cascade" if switched else "pull", state.copy() if switched else state,
                                 res.iterations, res.max_residual, switched))
             if switched == 0:
@@ -139,7 +138,6 @@ class SetaPulloff:
     def run(self, state=None) -> SetaResult:
         t0 = time.perf_counter()
         state = self.ss.scene.state() if state is None else state
-        self._switched = False
         rows: list[SetaRow] = []
         # the bar's plan: the steps to u_max, cut to the steps after the release once it comes
         bar = Progress("seta pull-off", {"pull": int(np.ceil(self.cfg.u_max / self.cfg.du)) + 1},
