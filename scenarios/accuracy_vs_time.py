@@ -62,7 +62,9 @@ def run_one(setting, device, du, progress):
     """One pull-off to release; returns the row of measurements. A setting's own ``du`` (a preset's)
     overrides the sweep's."""
     from warpgecko.gecko.spatula import SpatulaParams, build_spatula
-    from warpgecko.gecko.spatula_pulloff import Pulloff, PulloffConfig, summary
+    from dataclasses import replace
+
+    from warpgecko.gecko.spatula_pulloff import Pulloff, config_for, summary
     from warpgecko.solvers.route import route_settings, solver_route
 
     n_pad = setting["n_pad"]
@@ -73,7 +75,8 @@ def run_one(setting, device, du, progress):
     try:
         sp = build_spatula(SpatulaParams(n_pad=n_pad, n_shaft=n_shaft), dtype=setting["dtype"], device=device)
         relax = solver_route(sp.scene, **route_settings(setting))
-        res = Pulloff(sp, relax, config=PulloffConfig(du=du, push_back=False), progress=progress).run()
+        config = replace(config_for(du, setting["solver"]), push_back=False)  # the scenarios' protocol, to release
+        res = Pulloff(sp, relax, config=config, progress=progress).run()
         s = summary(res, sp)
         row.update(ok=True, P_max_nN=s["P_max_nN"], u_jump_off_nm=s["u_jump_off_nm"], u_at_P_max_nm=s["u_at_P_max_nm"],
                    H_sp_nm=s["H_sp_nm"], iterations=s["iterations_total"], solves=s["n_rows"], message="")

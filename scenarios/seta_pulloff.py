@@ -47,6 +47,10 @@ def parser():
     ap.add_argument("--newton-first-attached", type=cli.positive(int, "--newton-first-attached", zero_ok=True),
                     help="--solver newton: Newton iterations tried first until the first tip switches (0: none; "
                          "default: the preset's, 25)")
+    ap.add_argument("--implicit-steps", type=cli.positive(int, "--implicit-steps", zero_ok=True),
+                    help="--solver newton: steps of the implicit pseudo-time relaxation tried before the explicit "
+                         "relaxation of a solve Newton alone cannot take (0: none; default: the preset's, 0; "
+                         "docs/benchmarks.md compares)")
     ap.add_argument("--spatula", metavar="DIR",
                     help="reuse the spatula result in DIR (its spatula_pulloff.json with the fitted tip law); "
                          "default: run the spatula first, into OUT/spatula")
@@ -82,7 +86,8 @@ def main(argv=None) -> int:
 
     settings = dict(seta_preset(args.soft), solver=args.solver, tol=args.tol, newton_first=args.newton_first)
     settings.update({k: v for k, v in (("du", args.du), ("u_max", args.u_max),
-                                       ("newton_first_attached", args.newton_first_attached)) if v is not None})
+                                       ("newton_first_attached", args.newton_first_attached),
+                                       ("implicit_steps", args.implicit_steps)) if v is not None})
     stored = cli.read_spatula(ap, args.spatula) if args.spatula else None
     if stored is not None:
         cli.check_u_max(ap, settings["u_max"], stored["law"], stored["path"])

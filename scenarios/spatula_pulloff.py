@@ -52,6 +52,9 @@ def parser():
     ap.add_argument("--newton-first", type=cli.positive(int, "--newton-first", zero_ok=True),
                     help="--solver newton: Newton iterations tried before the relaxation of each step (0: none). "
                          "Default: the preset's (25)")
+    ap.add_argument("--implicit-steps", type=cli.positive(int, "--implicit-steps", zero_ok=True),
+                    help="--solver newton: steps of the implicit pseudo-time relaxation tried before the explicit "
+                         "relaxation of a step Newton alone cannot take (0: none). Default: the preset's (400)")
     ap.add_argument("--continuation", action="store_true",
                     help="also trace the S-shaped equilibrium path from C through the unstable branch to D by "
                          "arc-length continuation (folds to 1e-3 nm, energy barriers, hysteresis): writes "
@@ -66,7 +69,7 @@ def settings_of(args) -> dict:
     """The preset of --accuracy with the flags that change it."""
     from warpgecko.gecko.presets import spatula_settings
 
-    keys = ("n_pad", "n_shaft", "du", "solver", "method", "tol", "tangent", "newton_first")
+    keys = ("n_pad", "n_shaft", "du", "solver", "method", "tol", "tangent", "newton_first", "implicit_steps")
     return spatula_settings(args.accuracy, **{k: getattr(args, k) for k in keys if getattr(args, k) is not None})
 
 

@@ -93,13 +93,16 @@ def test_run_batch_refuses_bad_settings_before_any_work():
         run_batch([])
 
 
-@pytest.mark.parametrize("route", [False, True])
+@pytest.mark.parametrize("route", ["relax", "explicit", "implicit"])
 def test_a_per_copy_stop_ends_only_its_copy(route):
     """``stop(state)`` gives one reason per copy: the copy it stops ends unconverged with that
     reason (through the route without Newton), the others converge bit-identically to the solve
-    without a stop."""
+    without a stop -- on the route with the implicit relaxation too, which runs on the copies
+    ``stop_copies`` leaves out as it would without the stop."""
     def solver_of(sc):
-        return solver_route(sc, newton_first=0) if route else Relaxation(sc, tol=1e-7, max_recoveries=1)
+        if route == "relax":
+            return Relaxation(sc, tol=1e-7, max_recoveries=1)
+        return solver_route(sc, newton_first=0, implicit_steps=400 if route == "implicit" else 0)
 
     free, sp = _solve(VARIANTS[:3], solver_of, z=-2.0)
     x0 = sp.scene.state().positions()
@@ -111,9 +114,14 @@ def test_a_per_copy_stop_ends_only_its_copy(route):
 
     st, ctl = sp.scene.state(), sp.scene.control()
     ctl.set_displacement((0.0, 0.0, -2.0))
-    res = solver_of(sp.scene).solve(st, ctl, stop=stop)
+    only = {"stop_copies": np.array([False, True, False])} if route == "implicit" else {}
+    res = solver_of(sp.scene).solve(st, ctl, stop=stop, **only)
     assert list(res.copy_converged) == [True, False, True] and res.copy_reason[1] == "copy 1 moved"
-    assert res.copy_iterations[1] < free.copy_iterations[1]
+    if route == "implicit":
+        assert res.copy_method == free.copy_method[:1] + ["relax-viscous"] + free.copy_method[2:]
+        assert free.copy_method[0] == "implicit+newton"
+    else:
+        assert res.copy_iterations[1] < free.copy_iterations[1]
     for c in (0, 2):
         assert all(np.array_equal(a, b) for a, b in zip(_copy(res, sp, c), _copy(free, sp, c)))
 

@@ -8,6 +8,13 @@ slow for a slender rod, stagnation, non-finite forces) Newton starts from its la
 is finite and better than the given one, and the result's message says why the relaxation handed
 over.
 
+Optionally (``implicit``, a ``PseudoTime``) the implicit pseudo-time relaxation takes the place of
+the loose relaxation: the same artificial viscosity integrated by backward Euler, one linear solve a step where the
+explicit relaxation needs about sqrt(cond) iterations per e-fold of the residual; a copy it does
+not bring to the loose tolerances within its budget is relaxed as above, from the given state. It
+is not used for a copy where a ``stop`` asks where a relaxation is heading (the bisection of a
+jump).
+
 Optionally (``newton_first`` iterations > 0) Newton is tried first, from the given state with its
 linear predictor: on a smooth branch a small step converges in a few iterations and no relaxation
 is run; where it does not converge within that budget (a jump, a first touch), the route above
@@ -21,28 +28,35 @@ import numpy as np
 
 from ..validation import positive_int
 from .newton import Newton
+from .pseudo_time import PseudoTime
 from .relaxation import Relaxation
 from .result import NOT_ASKED, SolveResult, copy_mask, joined_reasons
 
 
 class RelaxThenNewton:
-    def __init__(self, loose_relaxation, newton, strict_relaxation=None, newton_first: int = 0):
+    def __init__(self, loose_relaxation, newton, strict_relaxation=None, newton_first: int = 0, implicit=None):
         self.loose, self.newton, self.strict = loose_relaxation, newton, strict_relaxation
+        self.implicit = implicit
         self.scene = newton.scene
         self.newton_first = positive_int("newton_first (Newton iterations tried first)", newton_first, minimum=0)
 
     @classmethod
     def on(cls, scene, method: str = "viscous", tol: float | None = None, loose_tol: float = 1e-4,
            disp_tol: float | None = None, tangent: str = "effects", max_newton_iter: int = 100,
-           newton_first: int = 0) -> "RelaxThenNewton":
+           newton_first: int = 0, implicit_steps: int = 0) -> "RelaxThenNewton":
         """Relaxation (``method``) to the loose tolerances max(tol, loose_tol) on both measures,
         then Newton (``tangent``, its default tolerances); if Newton fails, relaxation to ``tol``
         and ``disp_tol`` (left out: the relaxation's defaults for the scene, ``Relaxation``).
-        ``newton_first``: Newton iterations tried before all that."""
+        ``newton_first``: Newton iterations tried before all that; ``implicit_steps``: the budget
+        of the implicit pseudo-time relaxation (``PseudoTime``, to the same loose tolerances)
+        tried before the loose relaxation (0: not tried)."""
         strict = Relaxation(scene, method=method, tol=tol, disp_tol=disp_tol)
         loose = Relaxation(scene, method=method, tol=np.maximum(strict.tolerances.force, loose_tol),
                            disp_tol=np.maximum(strict.tolerances.displacement, loose_tol))
-        return cls(loose, Newton(scene, max_iter=max_newton_iter, tangent=tangent), strict, newton_first)
+        newton = Newton(scene, max_iter=max_newton_iter, tangent=tangent)
+        steps = positive_int("implicit_steps (pseudo-time steps)", implicit_steps, minimum=0)
+        implicit = PseudoTime(newton, loose.tolerances, max_steps=steps) if steps else None
+        return cls(loose, newton, strict, newton_first, implicit)
 
     @property
     def tolerances(self):
@@ -50,16 +64,20 @@ class RelaxThenNewton:
         return {"newton": self.newton.tolerances, "relaxation": self.strict.tolerances if self.strict else None}
 
     def solve(self, state, control, max_iter: int | None = None, copies=None, stop=None,
-              newton_only=None, newton_first: int | None = None) -> SolveResult:
+              newton_only=None, newton_first: int | None = None, stop_copies=None) -> SolveResult:
         """The route for the copies ``copies`` (a boolean mask; default all), each on its own: a
-        copy that Newton first converges is done; the others relax and go on to Newton, and the
-        strict relaxation takes the copies Newton fails on. ``copy_method`` says per copy which
+        copy that Newton first converges is done; the others relax (by the implicit relaxation where
+        the route has one, the explicit loose relaxation where that does not settle) and go on to
+        Newton, and the strict relaxation takes the copies Newton fails on. ``copy_method`` says per copy which
         solvers ran. ``max_iter``: the relaxations' iteration limit; ``stop``: passed to them
         (``Relaxation.solve``): a copy whose loose relaxation it stops ends its solve there, not
         converged, without Newton. ``newton_only`` (a boolean mask; default none): copies whose
         solve is Newton first alone (``newton_first`` iterations, or Newton's own limit where that
         is 0): where it does not converge, the copy ends not converged and is not relaxed.
-        ``newton_first``: this solve's Newton iterations tried first (default the route's own)."""
+        ``newton_first``: this solve's Newton iterations tried first (default the route's own).
+        ``stop_copies`` (a boolean mask; default every copy where ``stop`` is given, none where it
+        is not): the copies ``stop`` may end; the implicit relaxation runs only on the others, so
+        that a copy's route does not depend on what the other copies of a batch are doing."""
         t0 = time.perf_counter()
         nf = self.newton_first if newton_first is None else positive_int("newton_first", newton_first, minimum=0)
         sc, m = self.scene, self.scene.model
@@ -75,8 +93,20 @@ class RelaxThenNewton:
             stages.append((first, tried))
             left &= ~first.copy_converged & ~alone
         method = ["newton" if todo[c] and not left[c] else "" for c in range(B)]
-        spent = np.zeros(B, dtype=np.int64)  # the loose relaxation's iterations
-        pre = None  # the loose relaxation's result
+        spent = np.zeros(B, dtype=np.int64)  # the preparing stage's iterations (steps)
+        prep = [None] * B  # per copy the result that brought it next to the equilibrium
+        go = np.zeros(B, dtype=bool)  # the copies Newton takes over
+        start = state.copy()
+        stoppable = np.full(B, stop is not None) if stop_copies is None else copy_mask(stop_copies, B)
+        if (left & ~stoppable).any() and self.implicit is not None:
+            flow = self.implicit.solve(state, control, copies=left & ~stoppable)
+            done = left & ~stoppable & flow.copy_converged
+            start.assign_copies(flow.state, m, done)
+            for c in np.flatnonzero(done):
+                prep[c] = flow
+            spent = np.where(done, flow.copy_iterations, spent)
+            go |= done
+            left &= ~done
         if left.any():
             st0 = state.copy()
             sc.apply_constraints(st0, control)
@@ -87,19 +117,21 @@ class RelaxThenNewton:
                 stopped &= np.array([bool(why) for why in stop(pre.state)])
             else:
                 stopped[:] = False
-            go = left & ~stopped
+            relaxed = left & ~stopped
             improved = np.isfinite(pre.residual) & (pre.residual < res0)
-            start = state.copy()
-            start.assign_copies(pre.state, m, go & (pre.copy_converged | improved))
+            start.assign_copies(pre.state, m, relaxed & (pre.copy_converged | improved))
+            for c in np.flatnonzero(left):
+                prep[c] = pre
             if stopped.any():
                 stages.append((pre, stopped))
-            if go.any():
-                res = self.newton.solve(start, control, copies=go)
-                stages.append((res, go.copy()))
-                fail = go & ~res.copy_converged
-                if fail.any() and self.strict is not None:
-                    stages.append((self.strict.solve(start, control, max_iter=max_iter, copies=fail, stop=stop), fail))
-            spent = np.where(go, pre.copy_iterations, 0)
+            spent = np.where(relaxed, pre.copy_iterations, spent)
+            go |= relaxed
+        if go.any():
+            res = self.newton.solve(start, control, copies=go)
+            stages.append((res, go.copy()))
+            fail = go & ~res.copy_converged
+            if fail.any() and self.strict is not None:
+                stages.append((self.strict.solve(start, control, max_iter=max_iter, copies=fail, stop=stop), fail))
         # every copy's state, measures, iterations and reason from the last stage that solved it
         last = np.full(B, -1)
         for k, (_, ran) in enumerate(stages):
@@ -117,9 +149,10 @@ class RelaxThenNewton:
             converged |= mine & r.copy_converged
             for c in np.flatnonzero(mine):
                 reason[c] = r.copy_reason[c]
+                pre = prep[c]
                 if r is pre:
                     method[c] = pre.method
-                elif k > 0 or not tried.any():
+                elif pre is not None:
                     method[c] = f"{pre.method}+{r.method}"
                     if not pre.copy_converged[c]:
                         reason[c] = f"{pre.method} handed over to {r.method} ({pre.copy_reason[c]})" + \

@@ -166,14 +166,14 @@ class Newton:
         m = self.scene.model
         return full[: 3 * m.n_nodes].reshape(-1, 3), full[3 * m.n_nodes:].reshape(-1, 3)
 
-    def _check(self, st, control):
+    def _check(self, st, control, tolerances=None):
         """Both residual measures at ``st``, with the Gershgorin stiffness of ``st``: (met per copy,
-        g, force measure, displacement measure)."""
+        of ``tolerances`` (default Newton's own), g, force measure, displacement measure)."""
         self._measure.refresh(st, control)
         f, tau = self.scene.evaluate_forces(st, control)
         g = np.concatenate([f.numpy().astype(np.float64).ravel(), tau.numpy().astype(np.float64).ravel()])
         res, disp = self._measure(f, tau)
-        return self._finite(g) & self.tolerances.met(res, disp), g, res, disp
+        return self._finite(g) & (tolerances or self.tolerances).met(res, disp), g, res, disp
 
     def _damped_step(self, st, control, x0, q0, dq, solve, lam, moving):
         """Deuflhard's damping (module docstring) from (x0, q0) along dq, starting at ``lam``, for
