@@ -72,6 +72,10 @@ class PseudoTime:
         return K
 
     def solve(self, state, control, copies=None) -> SolveResult:
+        """Pseudo-time steps from ``state`` (not modified) under ``control`` for the copies
+        ``copies`` (a boolean mask; default all), each on its own, until both measures meet the
+        tolerances (``converged``) or the copy gives up (``copy_reason``); the others keep
+        ``state``."""
         t0 = time.perf_counter()
         nw, sc = self.newton, self.scene
         B = sc.model.n_copies
