@@ -25,6 +25,8 @@ from warpgecko.io import cli
 
 
 def parser():
+    from warpgecko.gecko.presets import seta_preset
+
     ap = cli.parser(__doc__)
     cli.add_common(ap)
     ap.add_argument("--soft", action="store_true",
@@ -47,10 +49,7 @@ def parser():
     ap.add_argument("--newton-first-attached", type=cli.positive(int, "--newton-first-attached", zero_ok=True),
                     help="--solver newton: Newton iterations tried first until the first tip switches (0: none; "
                          "default: the preset's, 25)")
-    ap.add_argument("--implicit-steps", type=cli.positive(int, "--implicit-steps", zero_ok=True),
-                    help="--solver newton: steps of the implicit pseudo-time relaxation tried before the explicit "
-                         "relaxation of a solve Newton alone cannot take (0: none; default: the preset's, 0; "
-                         "docs/benchmarks.md compares)")
+    cli.add_implicit_steps(ap, preset=seta_preset()["implicit_steps"])
     ap.add_argument("--spatula", metavar="DIR",
                     help="reuse the spatula result in DIR (its spatula_pulloff.json with the fitted tip law); "
                          "default: run the spatula first, into OUT/spatula")

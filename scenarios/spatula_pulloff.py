@@ -20,6 +20,8 @@ from warpgecko.io import cli
 
 
 def parser():
+    from warpgecko.gecko.presets import spatula_preset
+
     ap = cli.parser(__doc__)
     cli.add_common(ap)
     ap.add_argument("--accuracy", choices=["fast", "default", "reference"], default="default",
@@ -52,9 +54,7 @@ def parser():
     ap.add_argument("--newton-first", type=cli.positive(int, "--newton-first", zero_ok=True),
                     help="--solver newton: Newton iterations tried before the relaxation of each step (0: none). "
                          "Default: the preset's (25)")
-    ap.add_argument("--implicit-steps", type=cli.positive(int, "--implicit-steps", zero_ok=True),
-                    help="--solver newton: steps of the implicit pseudo-time relaxation tried before the explicit "
-                         "relaxation of a step Newton alone cannot take (0: none). Default: the preset's (400)")
+    cli.add_implicit_steps(ap, preset=spatula_preset("default")["implicit_steps"])
     ap.add_argument("--continuation", action="store_true",
                     help="also trace the S-shaped equilibrium path from C through the unstable branch to D by "
                          "arc-length continuation (folds to 1e-3 nm, energy barriers, hysteresis): writes "

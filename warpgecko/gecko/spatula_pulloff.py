@@ -593,11 +593,9 @@ def solve_requests(spatula, solver, req: list, work, ctl, cfg: PulloffConfig, ba
         x = state.positions()
         return [req[c].stop(x[batch.nodes[c]]) if c in stops else "" for c in range(B)]
     alone = np.array([r is not None and r.newton_only for r in req])
-    extra = {"newton_only": alone} if alone.any() else {}
-    if stops and isinstance(solver, RelaxThenNewton):  # the other copies' routes as if alone
-        extra["stop_copies"] = np.isin(np.arange(B), stops)
     res = solver.solve(work, ctl, max_iter=limit if limit.any() else None, copies=asking,
-                       stop=stop if stops else None, **extra)
+                       stop=stop if stops else None, stop_copies=np.isin(np.arange(B), stops),
+                       **({"newton_only": alone} if alone.any() else {}))
     ok = res.copy_converged
     measured = measure_copies(spatula, res.state, ctl, cfg)
     states = batch.split(res.state, [c for c in np.flatnonzero(asking) if ok[c]])

@@ -63,6 +63,15 @@ def add_common(ap: argparse.ArgumentParser, record: bool = True, progress: bool 
                     help="show Warp's start-up banner, module loads and warnings (hidden by default)")
 
 
+def add_implicit_steps(ap: argparse.ArgumentParser, preset: int) -> None:
+    """``--implicit-steps``: the route's budget of the implicit pseudo-time relaxation
+    (``solvers.pseudo_time``); ``preset``: the scenario's preset value, shown as its default."""
+    ap.add_argument("--implicit-steps", type=positive(int, "--implicit-steps", zero_ok=True),
+                    help="--solver newton: steps of the implicit pseudo-time relaxation tried before the explicit "
+                         "relaxation of a solve Newton alone cannot take (0: none; default: the preset's, "
+                         f"{preset}; docs/benchmarks.md compares)")
+
+
 def _article(kind) -> str:
     return "an" if kind.__name__[0] in "aeiou" else "a"
 

@@ -75,9 +75,9 @@ class RelaxThenNewton:
         solve is Newton first alone (``newton_first`` iterations, or Newton's own limit where that
         is 0): where it does not converge, the copy ends not converged and is not relaxed.
         ``newton_first``: this solve's Newton iterations tried first (default the route's own).
-        ``stop_copies`` (a boolean mask; default every copy where ``stop`` is given, none where it
-        is not): the copies ``stop`` may end; the implicit relaxation runs only on the others, so
-        that a copy's route does not depend on what the other copies of a batch are doing."""
+        ``stop_copies`` (a boolean mask; default all): the copies ``stop`` speaks for (as in
+        ``Relaxation.solve``); the implicit relaxation runs only on the others, so that a copy's
+        route does not depend on what the other copies of a batch are doing."""
         t0 = time.perf_counter()
         nf = self.newton_first if newton_first is None else positive_int("newton_first", newton_first, minimum=0)
         sc, m = self.scene, self.scene.model
@@ -97,7 +97,7 @@ class RelaxThenNewton:
         prep = [None] * B  # per copy the result that brought it next to the equilibrium
         go = np.zeros(B, dtype=bool)  # the copies Newton takes over
         start = state.copy()
-        stoppable = np.full(B, stop is not None) if stop_copies is None else copy_mask(stop_copies, B)
+        stoppable = copy_mask(stop_copies, B) & (stop is not None)
         if (left & ~stoppable).any() and self.implicit is not None:
             flow = self.implicit.solve(state, control, copies=left & ~stoppable)
             done = left & ~stoppable & flow.copy_converged
@@ -111,10 +111,10 @@ class RelaxThenNewton:
             st0 = state.copy()
             sc.apply_constraints(st0, control)
             res0 = sc.residual(*sc.evaluate_forces(st0, control))
-            pre = self.loose.solve(state, control, max_iter=max_iter, copies=left, stop=stop)
+            pre = self.loose.solve(state, control, max_iter=max_iter, copies=left, stop=stop, stop_copies=stoppable)
             stopped = left & ~pre.copy_converged
             if stop is not None and stopped.any():
-                stopped &= np.array([bool(why) for why in stop(pre.state)])
+                stopped &= stoppable & np.array([bool(why) for why in stop(pre.state)])
             else:
                 stopped[:] = False
             relaxed = left & ~stopped
@@ -131,7 +131,8 @@ class RelaxThenNewton:
             stages.append((res, go.copy()))
             fail = go & ~res.copy_converged
             if fail.any() and self.strict is not None:
-                stages.append((self.strict.solve(start, control, max_iter=max_iter, copies=fail, stop=stop), fail))
+                stages.append((self.strict.solve(start, control, max_iter=max_iter, copies=fail, stop=stop,
+                                                 stop_copies=stoppable), fail))
         # every copy's state, measures, iterations and reason from the last stage that solved it
         last = np.full(B, -1)
         for k, (_, ran) in enumerate(stages):

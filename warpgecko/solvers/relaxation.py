@@ -298,7 +298,8 @@ class Relaxation:
                              f">= {_BODY} or 0 (the solver's limit); got {max_iter!r}")
         return np.where(a == 0, self.max_iter, a).astype(np.int64)
 
-    def solve(self, state, control, progress=None, max_iter=None, copies=None, stop=None) -> SolveResult:
+    def solve(self, state, control, progress=None, max_iter=None, copies=None, stop=None,
+              stop_copies=None) -> SolveResult:
         """Relax ``state`` (not modified) under ``control``; returns a result with a new state.
         ``progress``: optional callable(iterations, residual) called after each chunk;
         ``max_iter``: this solve's iteration limit, one for all copies or one per copy (0: the
@@ -306,7 +307,9 @@ class Relaxation:
         boolean mask of the copies to solve (default all; the others are held where they are);
         ``stop``: optional callable(state) -> one reason per copy, asked after each chunk in which
         some copy did not converge: a copy's non-empty reason ends its solve there, not converged,
-        with that reason (a caller that only needs to know where a relaxation is heading).
+        with that reason (a caller that only needs to know where a relaxation is heading);
+        ``stop_copies``: a boolean mask of the copies ``stop`` speaks for (default all): it is
+        asked only while one of them is still running, and its reasons for the others are ignored.
 
         Every copy is solved on its own: a converged copy stops moving, and one that fails (the
         iteration limit, no progress, non-finite forces after ``max_recoveries`` restarts with
@@ -317,6 +320,7 @@ class Relaxation:
         B = m.n_copies
         max_iter = self._limits(max_iter, B)
         todo = copy_mask(copies, B)
+        stoppable = copy_mask(stop_copies, B)
         self.st.assign(state)
         self.ctl.assign(self._default_ctl)
         self.ctl.assign(control)
@@ -382,10 +386,11 @@ class Relaxation:
             backup.assign_copies(self.st, m, good)
             if progress is not None:
                 progress(int(total[todo].max()), float(res[good].max()))
-            asked = stop(self.st) if stop is not None and (good & active).any() else None
+            asked = stop(self.st) if stop is not None and (good & active & stoppable).any() else None
             for c in np.flatnonzero(good & active):
                 marks[c].append((int(total[c]), float(p[c])))
-                reason[c] = self._gives_up(marks[c], int(max_iter[c])) or (asked[c] if asked is not None else "")
+                reason[c] = self._gives_up(marks[c], int(max_iter[c])) or \
+                    (asked[c] if asked is not None and stoppable[c] else "")
                 if reason[c]:
                     active[c] = False
             full = good & active & ~stopped
