@@ -21,7 +21,7 @@ from pathlib import Path
 
 from warpgecko.io.cli import positive
 
-SKIP = ("wall_s", "iterations_total", "du_nm", "relaxation_tol", "newton_first", "implicit_steps", "n_rows")
+SKIP = ("wall_s", "iterations_total", "du_nm", "relaxation_tol", "newton_first", "implicit_steps", "presmooth", "n_rows")
 
 
 def parser():

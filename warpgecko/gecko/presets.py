@@ -13,9 +13,9 @@ from ..validation import choice, positive, positive_int
 # every preset solves by the Newton route (``warpgecko.solvers.route``): Newton first (25
 # iterations, exact tangent), else a step brought to 1e-4 by the implicit pseudo-time relaxation (at
 # most 400 steps) or, where it does not get there, relaxed (viscous), and Newton; relaxation to tol
-# where Newton fails
+# where Newton fails; Newton's start pre-smoothed (3 sweeps, ``solvers.newton``)
 _ROUTE = {"solver": "newton", "method": "viscous", "tol": 1e-6, "tangent": "exact", "newton_first": 25,
-          "max_newton_iter": 100, "implicit_steps": 400}
+          "max_newton_iter": 100, "implicit_steps": 400, "presmooth": 3}
 SPATULA = {
     "fast": {"n_pad": 150, "n_shaft": 35, "du": 2.0, **_ROUTE},
     "default": {"n_pad": 300, "n_shaft": 35, "du": 2.0, **_ROUTE},
@@ -27,8 +27,9 @@ SPATULA = {
 # (``newton_first_attached``, ``seta_pulloff.SetaConfig``), and without the implicit pseudo-time
 # relaxation (its overdamped flow stays on the branch a step starts from, where the explicit
 # relaxation's inertia can carry tips past C: other release steps, docs/benchmarks.md; opt in with
-# implicit_steps); displacement step du and end u_max in nm
-_SETA_ROUTE = dict(_ROUTE, newton_first=0, newton_first_attached=25, implicit_steps=0)
+# implicit_steps), and without Newton's pre-smoothing (not verified on the seta: its tip law pulls
+# nodes that a smoothing step could carry past C); displacement step du and end u_max in nm
+_SETA_ROUTE = dict(_ROUTE, newton_first=0, newton_first_attached=25, implicit_steps=0, presmooth=0)
 SETA = {
     "stiff": {"soft": False, "du": 20.0, "u_max": 10000.0, **_SETA_ROUTE},
     "soft": {"soft": True, "du": 100.0, "u_max": 60000.0, **_SETA_ROUTE},
@@ -51,7 +52,7 @@ def _check_setting(key: str, value):
     """One setting of a spatula preset, checked (ValueError naming it and its range)."""
     if key in ("n_pad", "n_shaft"):
         return positive_int(f"{key} (elements)", value)
-    if key in ("newton_first", "max_newton_iter", "implicit_steps"):
+    if key in ("newton_first", "max_newton_iter", "implicit_steps", "presmooth"):
         return positive_int(key, value, minimum=0 if key != "max_newton_iter" else 1)
     if key in ("du", "tol"):
         positive(f"{key} ({'nm' if key == 'du' else 'relative residual'})", value)
@@ -63,7 +64,7 @@ def _check_setting(key: str, value):
 def spatula_settings(accuracy: str, **overrides) -> dict:
     """The preset ``accuracy`` with ``overrides`` (any of its keys: mesh ``n_pad``, ``n_shaft``, step
     ``du`` in nm, the route's ``solver``, ``method``, ``tol``, ``tangent``, ``newton_first``,
-    ``max_newton_iter``, ``implicit_steps``); ValueError naming an unknown key or a value out of range."""
+    ``max_newton_iter``, ``implicit_steps``, ``presmooth``); ValueError naming an unknown key or a value out of range."""
     s = dict(spatula_preset(accuracy), accuracy=accuracy)
     bad = sorted(set(overrides) - set(SPATULA[accuracy]))
     if bad:

@@ -24,6 +24,20 @@ correction accepts (the old residual line search stalled). On a tree held at one
 component the positions are rebuilt edge by edge from the clamp so that each edge's strain stays on
 its linear prediction; other networks update additively.
 
+Pre-smoothing (``presmooth`` sweeps; 0, the default: none): before the first iteration, the nodes whose force
+is above ``SMOOTH_FRACTION`` of their copy's largest nodal force are moved alone, x_i += K_ii^-1 f_i
+with the 3x3 diagonal blocks of the start's tangent (nonlinear block-Jacobi, a chord iteration;
+the smoothing step of nonlinear multigrid, Brandt's FAS), a few sweeps with the forces re-evaluated
+between them. The result is kept for a copy only where it lowers the copy's force measure; a copy
+that does not converge from the smoothed start (any failure, or its iteration budget spent)
+starts again from the start before it, with the whole budget, so that it ends exactly as Newton
+without the smoothing would (a smoothed start next to a fold can lie where Newton fails; the
+reported iterations count both attempts). Its purpose: a load step's predictor leaves a contact
+front a few hundredths of a nm inside the repulsive wall (hundreds of nN on two or three nodes),
+and from there the damping crawls; the local correction removes that, and the damped phase is
+shorter. It only changes where Newton starts: the equations, the stopping rule and the tolerances
+are the same.
+
 Stopping rule (``solvers.convergence``): a full step whose simplified correction, or an iterate
 whose correction, is at most tol_disp L_s at every DOF (the correction is the first-order error of
 the iterate) gives the corrected state; it is returned as converged if it also meets both residual
@@ -43,13 +57,15 @@ from . import convergence
 from .linear import LinearSolver, NotATree, node_forest, tree_chains
 from ..state import State
 from .result import NOT_ASKED, SolveResult, copy_mask, joined_reasons
-from .tangent import stiffness
+from .tangent import stiffness, tangent_pattern
 from ..kernels.tree_place import tree_place
 
 #: Newton's default force tolerance (where the round-off floor allows it; else 30 x the floor)
 FORCE_TOL = 1e-10
 LAMBDA_MIN = 1e-10  # the smallest damping factor tried
 MAX_ROTATION = 0.5  # rad: the largest rotation of a frame in one step
+#: pre-smoothing moves the nodes whose force exceeds this fraction of their copy's largest nodal force
+SMOOTH_FRACTION = 0.1
 
 
 class Newton:
@@ -59,13 +75,15 @@ class Newton:
     """
 
     def __init__(self, scene, tol: float | None = None, disp_tol: float | None = None, max_iter: int = 40,
-                 max_halvings: int = 20, tangent: str = "effects"):
+                 max_halvings: int = 20, tangent: str = "effects", presmooth: int = 0):
         """``tol``: on the force measure (default max(1e-10, 30 x the scene's round-off floor)),
         ``disp_tol``: on the displacement measure and on the correction (default max(1e-12,
         8 x its floor)); the tolerances used are in ``self.tolerances`` and in every result.
         ``max_halvings``: damping reductions per iteration; ``tangent``: 'effects' (each effect's
         own, e.g. the paper's approximate adhesion tangent) or 'exact' (the full Jacobian of the
-        same residual: quadratic convergence for every variant)."""
+        same residual: quadratic convergence for every variant); ``presmooth``: sweeps of the
+        pre-smoothing of the start (module docstring; 0: none)."""
+        self.presmooth = positive_int("presmooth (pre-smoothing sweeps)", presmooth, 0)
         self.exact = choice("tangent", tangent, ("effects", "exact")) == "exact"
         if scene.model.dtype is not wp.float64:
             raise ValueError("the Newton reference solver needs a float64 model")
@@ -91,6 +109,10 @@ class Newton:
         self._measure = convergence.Measure(scene)
         self._tree = TreePlacement.of(scene)
         self._linear = LinearSolver(scene)
+        pat = tangent_pattern(scene)
+        nodes = np.flatnonzero(scene.node_free)
+        self._smooth_nodes = nodes  # the free nodes and their diagonal blocks' slots in the tangent
+        self._smooth_slots = pat.slots_of(nodes, nodes)
 
     # ------------------------------------------------------------------ pieces (per copy)
     def _forces(self, state, control):
@@ -174,6 +196,40 @@ class Newton:
         g = np.concatenate([f.numpy().astype(np.float64).ravel(), tau.numpy().astype(np.float64).ravel()])
         res, disp = self._measure(f, tau)
         return self._finite(g) & (tolerances or self.tolerances).met(res, disp), g, res, disp
+
+    def _presmooth(self, st, control, K, g, res, moving):
+        """The pre-smoothing (module docstring) of the copies ``moving`` at st, whose tangent is K
+        and forces (g, res): returns (smoothed per copy, g, res) at st as left (a copy not
+        smoothed keeps its positions exactly)."""
+        m = self.scene.model
+        nodes, slots = self._smooth_nodes, self._smooth_slots
+        copy = m.host["node_copy"][nodes]
+        ok = slots >= 0
+        if not (self.presmooth and moving.any() and ok.any()):
+            return np.zeros(m.n_copies, dtype=bool), g, res
+        Kd = K.data[np.maximum(slots, 0)]
+        with np.errstate(invalid="ignore", over="ignore"):
+            det = np.linalg.det(Kd)
+        ok &= np.isfinite(det) & (np.abs(det) > 0)
+        x0 = st.positions()
+        res0 = res
+        x = x0.copy()
+        for _ in range(self.presmooth):
+            f = g[: 3 * m.n_nodes].reshape(-1, 3)[nodes]
+            fn = np.where(ok & moving[copy], np.linalg.norm(f, axis=1), 0.0)
+            top = np.zeros(m.n_copies)
+            np.maximum.at(top, copy, fn)
+            sel = (fn > SMOOTH_FRACTION * top[copy]) & (fn > 0)
+            if not sel.any():
+                break
+            x[nodes[sel]] += np.linalg.solve(Kd[sel], f[sel][..., None])[..., 0]
+            st.x.assign(x)
+            g, res = self._forces(st, control)
+        done = moving & self._finite(g) & (res < res0)
+        if not np.array_equal(done, moving):
+            st.x.assign(np.where(done[m.host["node_copy"]][:, None], x, x0))
+            g, res = self._forces(st, control)
+        return done, g, res
 
     def _damped_step(self, st, control, x0, q0, dq, solve, lam, moving):
         """Deuflhard's damping (module docstring) from (x0, q0) along dq, starting at ``lam``, for
@@ -277,6 +333,15 @@ class Newton:
                                    wp.array(q_new, dtype=m.types.quat, device=m.device), st.v, st.w), m, plain)
         g, res = self._forces(st, control)
         history = [float(res[todo].max())]
+        K_start = None  # the start's tangent, where the pre-smoothing left every copy as it was
+        start, smoothed = None, np.zeros(B, dtype=bool)  # the start before the pre-smoothing
+        if self.presmooth and (todo & self._finite(g)).any():
+            start = State(wp.array(st.positions(), dtype=m.types.vec3, device=m.device),
+                          wp.array(st.rotations(), dtype=m.types.quat, device=m.device), st.v, st.w)
+            K_start = stiffness(sc, st, self.exact, control)
+            smoothed, g, res = self._presmooth(st, control, K_start, g, res, todo & self._finite(g))
+            if smoothed.any():
+                K_start = None
         active, converged = todo.copy(), np.zeros(B, dtype=bool)
         reason = ["" if todo[c] else NOT_ASKED for c in range(B)]
         it, lam, checked = np.zeros(B, dtype=np.int64), np.ones(B), np.zeros(B, dtype=bool)
@@ -288,13 +353,32 @@ class Newton:
                 reason[c] = text
             active[mask] = False
 
+        spent = np.zeros(B, dtype=np.int64)  # iterations from a smoothed start that failed
+
+        def restart(failed):
+            """Of the copies ``failed``, those whose start was smoothed start again, once, from the
+            start before the smoothing, with the whole iteration budget; returns them."""
+            back = failed & smoothed
+            smoothed[back] = False
+            if back.any():
+                st.assign_copies(start, m, back)
+                spent[back] += it[back]
+                it[back], has_prev[back], checked[back], lam[back] = 0, False, False, 1.0
+            return back
+
         while active.any():
+            if restart(active & ~self._finite(g)).any():
+                g, res = self._forces(st, control)
             stop(active & ~self._finite(g), "non-finite residual")
             if not active.any():
                 break
-            K = stiffness(sc, st, self.exact, control)
+            K = stiffness(sc, st, self.exact, control) if K_start is None else K_start
+            K_start = None
             solve = self._factor(K)
             dq, ok = solve(g[self.free])
+            if restart(active & ~ok).any():
+                g, res = self._forces(st, control)
+                continue
             stop(active & ~ok, "singular tangent")
             if not active.any():
                 break
@@ -307,6 +391,9 @@ class Newton:
                 converged |= met
                 active &= ~met
                 x0, q0 = st.positions(), st.rotations()
+            if restart(active & (it >= max_iter)).any():
+                g, res = self._forces(st, control)
+                continue
             for c in np.flatnonzero(active & (it >= max_iter)):
                 active[c] = False
             if not active.any():
@@ -322,9 +409,13 @@ class Newton:
             lam, dq_bar, msg, g, res = self._damped_step(st, control, x0, q0, dq, solve, lam, active)
             it[active] += 1
             failed = active & np.array([bool(t) for t in msg])
+            back = restart(failed)
+            if back.any():
+                failed &= ~back
+                g, res = self._forces(st, control)
             for c in np.flatnonzero(failed):
                 reason[c] = msg[c]
-            stepped = active & ~failed
+            stepped = active & ~failed & ~back
             active &= ~failed
             if stepped.any():
                 history.append(float(res[stepped].max()))
@@ -346,6 +437,7 @@ class Newton:
                 reason[c] += (f"; the correction is below disp_tol but the residual measures are not below "
                               f"{self.tolerances} (round-off?)")
         st.assign_copies(state, m, ~todo)
+        it = it + spent
         return SolveResult(converged=bool(converged[todo].all()), iterations=int(it[todo].max()), residual=res,
                            method="newton", message=joined_reasons(reason, todo), history=history,
                            wall_s=time.perf_counter() - t0, state=st, rates=convergence_orders(history),

@@ -4,8 +4,8 @@
 ``RelaxThenNewton`` -- Newton first (``newton_first`` iterations from the step's predictor, 0: not
 tried), else the implicit pseudo-time relaxation (``solvers.pseudo_time``, at most
 ``implicit_steps`` steps, 0: not tried) or, where it does not get there, relaxation to the loose
-tolerance 1e-4, then Newton (``tangent``, at most ``max_newton_iter`` iterations) to its own
-tolerance, and relaxation to ``tol`` where Newton fails (jumps, first touches). Every scenario and study builds its solver here, from a settings dict such
+tolerance 1e-4, then Newton (``tangent``, at most ``max_newton_iter`` iterations, its start
+pre-smoothed by ``presmooth`` sweeps, 0: not) to its own tolerance, and relaxation to ``tol`` where Newton fails (jumps, first touches). Every scenario and study builds its solver here, from a settings dict such
 as the presets' (``warpgecko.gecko.presets``), so that the same settings give the same solver.
 """
 from __future__ import annotations
@@ -16,11 +16,13 @@ from .hybrid import RelaxThenNewton
 from .relaxation import Relaxation
 
 #: the keys of a settings dict that ``solver_route`` takes
-ROUTE_KEYS = ("solver", "method", "tol", "tangent", "newton_first", "max_newton_iter", "implicit_steps")
+ROUTE_KEYS = ("solver", "method", "tol", "tangent", "newton_first", "max_newton_iter", "implicit_steps",
+              "presmooth")
 
 
 def solver_route(scene, solver: str = "newton", method: str = "viscous", tol: float = 1e-6,
-                 tangent: str = "exact", newton_first: int = 0, max_newton_iter: int = 100, implicit_steps: int = 0):
+                 tangent: str = "exact", newton_first: int = 0, max_newton_iter: int = 100, implicit_steps: int = 0,
+                 presmooth: int = 0):
     """The solver for ``scene``: 'relax' (``Relaxation``) or 'newton' (``RelaxThenNewton``).
     ``tol``: the relaxation's tolerance on the scene's dimensionless residual; ``tangent``:
     'exact' or 'effects' (each effect's own, e.g. the paper's approximate adhesion tangent). A
@@ -31,7 +33,7 @@ def solver_route(scene, solver: str = "newton", method: str = "viscous", tol: fl
     if choice("solver", solver, ("relax", "newton")) == "relax":
         return Relaxation(scene, method=method, tol=tol)
     return RelaxThenNewton.on(scene, method=method, tol=tol, tangent=tangent, max_newton_iter=max_newton_iter,
-                              newton_first=newton_first, implicit_steps=implicit_steps)
+                              newton_first=newton_first, implicit_steps=implicit_steps, presmooth=presmooth)
 
 
 def route_settings(settings: dict) -> dict:
