@@ -21,7 +21,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..solvers.newton import Newton
-from ..solvers.route import route_settings, solver_route
+from ..solvers.route import newton_route_settings, route_settings, solver_route
 from . import paper
 from .seta import SetaParams
 from .seta_pulloff import SetaConfig, SetaPulloff, SetaResult, SetaScene, build_seta_scene
@@ -99,10 +99,7 @@ def spatula_pulloff(params: SpatulaParams, settings: dict, device=None, progress
     law = TipLaw.from_pulloff(result)
     out.update({"solver": route["solver"], "relaxation_method": route["method"], "relaxation_tol": route["tol"],
                 "newton_tangent": route.get("tangent"),
-                "newton_first": route.get("newton_first") if route["solver"] == "newton" else None,
-                "implicit_steps": route.get("implicit_steps") if route["solver"] == "newton" else None,
-                "presmooth": route.get("presmooth") if route["solver"] == "newton" else None,
-                "device": sp.model.device, "wall_s": wall, "du_nm": settings["du"],
+                **newton_route_settings(route), "device": sp.model.device, "wall_s": wall, "du_nm": settings["du"],
                 "accuracy": settings.get("accuracy"), "paper": dict(paper.SPATULA), "tip_law": law.to_dict(),
                 "params": params.as_dict(), "P_max_definition": SPATULA_P_MAX, "csv_kind": SPATULA_KINDS})
     if check_with_newton:
@@ -156,10 +153,7 @@ def seta_pulloff(params: SetaParams, law: TipLaw | list[TipLaw], settings: dict,
     soft = bool(settings.get("soft", False))
     out.update({"soft": soft, "solver": route["solver"], "device": ss.model.device, "wall_s": wall,
                 "du_nm": settings["du"], "u_max_nm": settings["u_max"],
-                "newton_first": route.get("newton_first") if route["solver"] == "newton" else None,
-                "newton_first_attached": first if route["solver"] == "newton" else None,
-                "implicit_steps": route.get("implicit_steps") if route["solver"] == "newton" else None,
-                "presmooth": route.get("presmooth") if route["solver"] == "newton" else None,
+                **newton_route_settings(route), "newton_first_attached": first if route["solver"] == "newton" else None,
                 "relaxation_tol": route["tol"], "newton_tangent": route.get("tangent"), **(source or {}),
                 "params": asdict(params), "paper": paper.seta(soft), "P_max_definition": SETA_P_MAX,
                 "csv_kind": SETA_KINDS, "n_equilibria": len(result.pull_rows()),

@@ -109,10 +109,9 @@ class Newton:
         self._measure = convergence.Measure(scene)
         self._tree = TreePlacement.of(scene)
         self._linear = LinearSolver(scene)
-        pat = tangent_pattern(scene)
-        nodes = np.flatnonzero(scene.node_free)
-        self._smooth_nodes = nodes  # the free nodes and their diagonal blocks' slots in the tangent
-        self._smooth_slots = pat.slots_of(nodes, nodes)
+        groups = np.arange(m.n_nodes + m.n_frames)
+        self._diag = tangent_pattern(scene).slots_of(groups, groups)  # each DOF group's diagonal block (-1: none)
+        self._free_nodes = np.flatnonzero(scene.node_free)
 
     # ------------------------------------------------------------------ pieces (per copy)
     def _forces(self, state, control):
@@ -202,10 +201,11 @@ class Newton:
         and forces (g, res): returns (smoothed per copy, g, res) at st as left (a copy not
         smoothed keeps its positions exactly)."""
         m = self.scene.model
-        nodes, slots = self._smooth_nodes, self._smooth_slots
+        nodes = self._free_nodes
+        slots = self._diag[nodes]
         copy = m.host["node_copy"][nodes]
         ok = slots >= 0
-        if not (self.presmooth and moving.any() and ok.any()):
+        if not ok.any():
             return np.zeros(m.n_copies, dtype=bool), g, res
         Kd = K.data[np.maximum(slots, 0)]
         with np.errstate(invalid="ignore", over="ignore"):
@@ -335,11 +335,12 @@ class Newton:
         history = [float(res[todo].max())]
         K_start = None  # the start's tangent, where the pre-smoothing left every copy as it was
         start, smoothed = None, np.zeros(B, dtype=bool)  # the start before the pre-smoothing
-        if self.presmooth and (todo & self._finite(g)).any():
+        smooth = todo & self._finite(g)
+        if self.presmooth and smooth.any():
             start = State(wp.array(st.positions(), dtype=m.types.vec3, device=m.device),
                           wp.array(st.rotations(), dtype=m.types.quat, device=m.device), st.v, st.w)
             K_start = stiffness(sc, st, self.exact, control)
-            smoothed, g, res = self._presmooth(st, control, K_start, g, res, todo & self._finite(g))
+            smoothed, g, res = self._presmooth(st, control, K_start, g, res, smooth)
             if smoothed.any():
                 K_start = None
         active, converged = todo.copy(), np.zeros(B, dtype=bool)

@@ -35,7 +35,7 @@ import numpy as np
 
 from ..validation import positive, positive_int
 from .result import NOT_ASKED, SolveResult, copy_mask, joined_reasons
-from .tangent import stiffness, tangent_pattern
+from .tangent import stiffness
 
 DT0 = 1.0  # the first pseudo-time step: D/dt of the order of K's own diagonal
 GROWTH = 4.0  # the largest growth of dt after an accepted step
@@ -56,19 +56,17 @@ class PseudoTime:
         self.theta_max = float(positive("theta_max (accepted contraction of the implicit step)", theta_max))
         if self.theta_max >= 1.0:
             raise ValueError(f"theta_max must lie in (0, 1); got {theta_max!r}")
-        pat = tangent_pattern(self.scene)
-        groups = np.arange(pat.n_groups)
-        self._diag = pat.slots_of(groups, groups)  # the slot of each DOF group's diagonal block
         m = self.scene.model
         self._group_copy = np.concatenate([m.host["node_copy"], m.host["frame_copy"]])
 
     def _shifted(self, K, base, D, dt):
         """K's blocks set to ``base`` + diag(D / dt) (dt per copy), in place."""
         K.data[:] = base
-        has = self._diag >= 0
+        diag = self.newton._diag
+        has = diag >= 0
         scale = D.reshape(-1, 3) / dt[self._group_copy][:, None]
         for c in range(3):
-            K.data[self._diag[has], c, c] += scale[has, c]
+            K.data[diag[has], c, c] += scale[has, c]
         return K
 
     def solve(self, state, control, copies=None) -> SolveResult:

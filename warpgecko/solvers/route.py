@@ -39,3 +39,10 @@ def solver_route(scene, solver: str = "newton", method: str = "viscous", tol: fl
 def route_settings(settings: dict) -> dict:
     """The route's own keys of a settings dict (a preset also holds its mesh and step)."""
     return {k: settings[k] for k in ROUTE_KEYS if k in settings}
+
+
+def newton_route_settings(route: dict) -> dict:
+    """For a results file: the settings that only the Newton route has (``newton_first``,
+    ``implicit_steps``, ``presmooth``), each None where ``route`` is relaxation alone."""
+    newton = route["solver"] == "newton"
+    return {k: route.get(k) if newton else None for k in ("newton_first", "implicit_steps", "presmooth")}
