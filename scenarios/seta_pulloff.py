@@ -39,16 +39,18 @@ def parser():
     ap.add_argument("--n-per-branch", type=cli.positive(int, "--n-per-branch"), default=5,
                     help="rod elements per branch of the seta (the paper: 5, 341 branches)")
     ap.add_argument("--solver", choices=["relax", "newton"], default="newton",
-                    help="newton: each step relaxed to 1e-4 (through the jump-offs), then Newton; relax: dynamic "
-                         "relaxation alone (viscous), the same curve, slower on the CPU (docs/benchmarks.md)")
+                    help="newton: Newton from each step's predictor (the continuation of the step's branch); the "
+                         "jumps (a fold inside the step, the release cascades) by the implicit pseudo-time "
+                         "relaxation to 1e-4, then Newton; relax: dynamic relaxation alone (viscous), slower on the "
+                         "CPU and at some steps off the continuation (docs/benchmarks.md)")
     ap.add_argument("--tol", type=cli.positive(float, "--tol"), default=1e-6,
                     help="relaxation tolerance on the residual, relative to the spatula's P_max")
     ap.add_argument("--newton-first", type=cli.positive(int, "--newton-first", zero_ok=True), default=0,
                     help="--solver newton: Newton iterations tried from the step's predictor before the relaxation "
                          "at every solve, also after the first tip switches (0: none; docs/benchmarks.md compares)")
-    ap.add_argument("--newton-first-attached", type=cli.positive(int, "--newton-first-attached", zero_ok=True),
-                    help="--solver newton: Newton iterations tried first until the first tip switches (0: none; "
-                         "default: the preset's, 25)")
+    ap.add_argument("--newton-first-step", type=cli.positive(int, "--newton-first-step", zero_ok=True),
+                    help="--solver newton: Newton iterations tried first at the first solve of every step, not in "
+                         "the release cascades (0: none; default: the preset's, 25)")
     cli.add_implicit_steps(ap, preset=seta_preset()["implicit_steps"])
     ap.add_argument("--spatula", metavar="DIR",
                     help="reuse the spatula result in DIR (its spatula_pulloff.json with the fitted tip law); "
@@ -85,7 +87,7 @@ def main(argv=None) -> int:
 
     settings = dict(seta_preset(args.soft), solver=args.solver, tol=args.tol, newton_first=args.newton_first)
     settings.update({k: v for k, v in (("du", args.du), ("u_max", args.u_max),
-                                       ("newton_first_attached", args.newton_first_attached),
+                                       ("newton_first_step", args.newton_first_step),
                                        ("implicit_steps", args.implicit_steps)) if v is not None})
     stored = cli.read_spatula(ap, args.spatula) if args.spatula else None
     if stored is not None:

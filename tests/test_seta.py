@@ -36,7 +36,7 @@ def test_relaxation_and_newton_agree_before_the_first_release(law):
 
 
 def test_soft_seta_pull_through_many_releases_stays_finite(law):
-    """With the scenarios' route (relaxation through the jump-offs, then Newton)."""
+    """With the scenarios' route (the implicit flow through the jump-offs, then Newton)."""
     ss = build_seta_scene(SetaParams(H_sp=law_H(), n_per_branch=2).soft(), law, device="cpu")
     solver = solver_route(ss.scene, **route_settings(seta_preset(soft=True)))
     res = SetaPulloff(ss, solver, SetaConfig(du=3000.0, u_max=40000.0), progress=False).run()
@@ -62,12 +62,14 @@ def law_H():
     return json.loads(DATA.read_text())["H_sp_nm"]
 
 
-def test_newton_first_until_the_first_tip_switches(law):
-    """``SetaConfig.newton_first_attached``: the route tries Newton first at every solve until the
-    first tip switches, never after; the curve is the relaxation-first route's (the same tips
-    attached at every solve, P to 1e-9 of its maximum)."""
+def test_each_step_continues_its_branch_and_cascades_flow(law):
+    """``SetaConfig.newton_first_step``: the route tries Newton first at the first solve of every
+    step and never in a release cascade. Where the branch the step starts on reaches the step's u,
+    the step's equilibrium is on it: Newton along the step in ten sub-steps from the previous
+    equilibrium (the quasi-static path, the tips' branches held) lands on it to 1e-6 nm (the flow
+    alone, newton_first_step=0, does not at this mesh and step: docs/benchmarks.md)."""
     ss = build_seta_scene(SetaParams(H_sp=law_H(), n_per_branch=2), law, device="cpu")
-    cfg = dict(du=300.0, u_max=6000.0)
+    du = 100.0
     solver = solver_route(ss.scene, **route_settings(seta_preset()))
     calls = []
     solve = solver.solve
@@ -76,14 +78,26 @@ def test_newton_first_until_the_first_tip_switches(law):
         calls.append(kw.get("newton_first", solver.newton_first))
         return solve(state, control, **kw)
     solver.solve = spy
-    res = SetaPulloff(ss, solver, SetaConfig(**cfg, newton_first_attached=25), progress=False).run()
+    res = SetaPulloff(ss, solver, SetaConfig(du=du, u_max=6000.0, newton_first_step=25), progress=False).run()
     solver.solve = solve
-    ref = SetaPulloff(ss, solver, SetaConfig(**cfg), progress=False).run()
-    first = next(k for k, r in enumerate(res.rows) if r.switched)
-    assert 0 < first < len(res.rows) - 1
-    assert calls[:first + 1] == [25] * (first + 1) and set(calls[first + 1:]) == {0}
-    assert [r.n_attached for r in res.rows] == [r.n_attached for r in ref.rows]
-    P_max = max(r.P for r in ref.rows)
-    assert max(abs(a.P - b.P) for a, b in zip(res.rows, ref.rows)) <= 1e-9 * P_max
-    with pytest.raises(ValueError, match="newton_first_attached"):
-        SetaPulloff(ss, Relaxation(ss.scene), SetaConfig(newton_first_attached=25))
+    first = [k == 0 or r.u != res.rows[k - 1].u for k, r in enumerate(res.rows)]
+    assert not all(first)  # some steps had release cascades
+    assert calls == [25 if f else 0 for f in first]
+    ctl, prev, on_path = ss.scene.control(), None, 0
+    for r, f in zip(res.rows, first):
+        if f and prev is not None:
+            st = prev
+            for j in range(1, 11):
+                ctl.set_displacement((0.0, 0.0, r.u - du + j * du / 10))
+                path = solver.newton.solve(st, ctl)
+                if not path.converged:
+                    break  # the branch ends at a fold inside the step: a jump
+                st = path.state
+            else:
+                assert np.abs(st.positions() - r.state.positions()).max() < 1e-6, f"u = {r.u} nm"
+                on_path += 1
+        if r.branch == "pull":
+            prev = r.state
+    assert on_path >= 20
+    with pytest.raises(ValueError, match="newton_first_step"):
+        SetaPulloff(ss, Relaxation(ss.scene), SetaConfig(newton_first_step=25))

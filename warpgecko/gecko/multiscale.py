@@ -144,16 +144,16 @@ def seta_pulloff(params: SetaParams, law: TipLaw | list[TipLaw], settings: dict,
     t0 = time.perf_counter()
     ss = build_seta_scene(params, law, device=device, law_of_tip=law_of_tip)
     route = route_settings(settings)
-    first = settings.get("newton_first_attached", 0) if route["solver"] == "newton" else 0
+    first = settings.get("newton_first_step", 0) if route["solver"] == "newton" else 0
     result = SetaPulloff(ss, solver_route(ss.scene, **route),
-                         SetaConfig(du=settings["du"], u_max=settings["u_max"], newton_first_attached=first),
+                         SetaConfig(du=settings["du"], u_max=settings["u_max"], newton_first_step=first),
                          progress=progress).run()
     wall = time.perf_counter() - t0
     out = seta_summary(result, ss)
     soft = bool(settings.get("soft", False))
     out.update({"soft": soft, "solver": route["solver"], "device": ss.model.device, "wall_s": wall,
                 "du_nm": settings["du"], "u_max_nm": settings["u_max"],
-                **newton_route_settings(route), "newton_first_attached": first if route["solver"] == "newton" else None,
+                **newton_route_settings(route), "newton_first_step": first if route["solver"] == "newton" else None,
                 "relaxation_tol": route["tol"], "newton_tangent": route.get("tangent"), **(source or {}),
                 "params": asdict(params), "paper": paper.seta(soft), "P_max_definition": SETA_P_MAX,
                 "csv_kind": SETA_KINDS, "n_equilibria": len(result.pull_rows()),

@@ -22,14 +22,13 @@ SPATULA = {
     "reference": {"n_pad": 600, "n_shaft": 70, "du": 2.0, **_ROUTE},
 }
 
-# the seta: the same route without Newton first once a tip has switched (on the soft seta it then
-# found other release cascades than relaxation, docs/benchmarks.md), with it before
-# (``newton_first_attached``, ``seta_pulloff.SetaConfig``), and without the implicit pseudo-time
-# relaxation (its overdamped flow stays on the branch a step starts from, where the explicit
-# relaxation's inertia can carry tips past C: other release steps, docs/benchmarks.md; opt in with
-# implicit_steps), and without Newton's pre-smoothing (not verified on the seta: its tip law pulls
-# nodes that a smoothing step could carry past C); displacement step du and end u_max in nm
-_SETA_ROUTE = dict(_ROUTE, newton_first=0, newton_first_attached=25, implicit_steps=0, presmooth=0)
+# the seta: the same route with Newton first only at the first solve of every step
+# (``newton_first_step``, ``seta_pulloff.SetaConfig``: the continuation of the step's branch), not in
+# the release cascades, whose jumps the implicit pseudo-time relaxation (the paper's artificial
+# viscosity) lands; explicit relaxation where that does not settle; without Newton's pre-smoothing
+# (not verified on the seta: its tip law pulls nodes that a smoothing step could carry past C);
+# docs/benchmarks.md compares the routes; displacement step du and end u_max in nm
+_SETA_ROUTE = dict(_ROUTE, newton_first=0, newton_first_step=25, implicit_steps=400, presmooth=0)
 SETA = {
     "stiff": {"soft": False, "du": 20.0, "u_max": 10000.0, **_SETA_ROUTE},
     "soft": {"soft": True, "du": 100.0, "u_max": 60000.0, **_SETA_ROUTE},
@@ -44,7 +43,7 @@ def spatula_preset(accuracy: str) -> dict:
 
 def seta_preset(soft: bool = False) -> dict:
     """Settings of the stiff or the ``soft`` seta: step ``du`` and end ``u_max`` (nm), the route, and
-    ``newton_first_attached`` (Newton iterations tried first until the first tip switches)."""
+    ``newton_first_step`` (Newton iterations tried first at the first solve of every step)."""
     return dict(SETA["soft" if soft else "stiff"])
 
 

@@ -76,15 +76,16 @@ class SetaConfig:
     # slow (docs/benchmarks.md), so the curve ends at the release by default
     steps_after_release: int = 0
     max_cascade: int = 2000
-    # Newton iterations the Newton route tries first at each solve until the first tip switches
-    # (0: never); from then on its own setting (the presets: relaxation first)
-    newton_first_attached: int = 0
+    # Newton iterations the Newton route tries first at the first solve of every step (0: never):
+    # the continuation of the branch the step starts on, from Newton's linear predictor; the solves
+    # of a release cascade (after tips switched) go by the route's own setting
+    newton_first_step: int = 0
 
     def __post_init__(self):
         positive("du (nm)", self.du)
         positive("u_max (nm)", self.u_max)
         self.steps_after_release = positive_int("steps_after_release", self.steps_after_release, minimum=0)
-        self.newton_first_attached = positive_int("newton_first_attached", self.newton_first_attached, minimum=0)
+        self.newton_first_step = positive_int("newton_first_step", self.newton_first_step, minimum=0)
 
 
 @dataclass
@@ -98,17 +99,20 @@ class SetaResult:
 
 class SetaPulloff:
     """The protocol of the module docstring with ``solver`` (``Relaxation`` or the Newton route
-    ``RelaxThenNewton``). Until the first tip switches, every tip holds on to its attached branch
-    and the route may try Newton first (``SetaConfig.newton_first_attached``): there it lands where
-    the relaxation does (docs/benchmarks.md, both setae). Afterwards released tips sit on the
-    falling D-E branch of their law, a step can have several equilibria, and the route's own
-    setting (relaxation first in the presets) decides."""
+    ``RelaxThenNewton``). A step can have several stable equilibria with the tips' branches held
+    (tips near C on the falling part of their attached branch, released tips on D-E). The quasi-static
+    one is the continuation of the branch the step starts on, which Newton from its linear predictor
+    follows (``SetaConfig.newton_first_step``, tried first at every step's first solve); a flow started
+    from the previous state with the clamp moved can swing onto another one, and its Newton
+    polish onto a saddle (docs/benchmarks.md). Where Newton does not converge (the branch ends at a
+    fold inside the step: a jump) and in a release cascade (a jump: the tips' forces changed) the
+    route's own setting decides."""
 
     def __init__(self, ss: SetaScene, solver, config: SetaConfig | None = None, progress=True):
         self.ss, self.solver, self.cfg = ss, solver, config or SetaConfig()
-        if self.cfg.newton_first_attached and not isinstance(solver, RelaxThenNewton):
-            raise ValueError("SetaConfig.newton_first_attached needs the Newton route (RelaxThenNewton); the solver "
-                             f"is a {type(solver).__name__}: use newton_first_attached=0")
+        if self.cfg.newton_first_step and not isinstance(solver, RelaxThenNewton):
+            raise ValueError("SetaConfig.newton_first_step needs the Newton route (RelaxThenNewton); the solver "
+                             f"is a {type(solver).__name__}: use newton_first_step=0")
         self.ctl = ss.scene.control()
         self.progress = progress
 
@@ -119,10 +123,9 @@ class SetaPulloff:
     def step(self, u: float, state, rows: list[SetaRow]):
         """Equilibrium at u with the event loop; appends the rows, returns the final state."""
         self.ctl.set_displacement((0.0, 0.0, u))
-        first = self.cfg.newton_first_attached
-        for _ in range(self.cfg.max_cascade):
-            attached = first and not any(r.switched for r in rows)  # no tip has switched in this run yet
-            res = self.solver.solve(state, self.ctl, **({"newton_first": first} if attached else {}))
+        first = self.cfg.newton_first_step
+        for k in range(self.cfg.max_cascade):
+            res = self.solver.solve(state, self.ctl, **({"newton_first": first} if first and k == 0 else {}))
             if not res.converged:
                 raise NotConverged(f"{res.method} failed at u = {u:.3f} nm: {res.message}")
             state = res.state
