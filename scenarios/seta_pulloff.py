@@ -52,6 +52,9 @@ def parser():
                     help="--solver newton: Newton iterations tried first at the first solve of every step, not in "
                          "the release cascades (0: none; default: the preset's, 25)")
     cli.add_implicit_steps(ap, preset=seta_preset()["implicit_steps"])
+    ap.add_argument("--check-stability", action="store_true",
+                    help="count the negative eigenvalues of the tangent at every recorded equilibrium (0: stable; "
+                         "a column of the CSV, the counts of saddles in the JSON; one sparse factorization a solve)")
     ap.add_argument("--spatula", metavar="DIR",
                     help="reuse the spatula result in DIR (its spatula_pulloff.json with the fitted tip law); "
                          "default: run the spatula first, into OUT/spatula")
@@ -130,7 +133,8 @@ def main(argv=None) -> int:
             law, H_sp, source = stored["law"], stored["H_sp_nm"], {"spatula": args.spatula}
         params = multiscale.seta_params(H_sp, args.soft, n_per_branch=args.n_per_branch)
         run = multiscale.seta_pulloff(params, law, settings, device=device, progress=not args.quiet,
-                                      source={**source, "spatula_H_sp_nm": H_sp}, law_of_tip=law_of_tip)
+                                      source={**source, "spatula_H_sp_nm": H_sp}, law_of_tip=law_of_tip,
+                                      check_stability=args.check_stability)
         write_seta(run, tmp, record=tmp.file(args.record) if args.record else None)
     print("\n".join(seta_report(run.summary)) + f"   -> {args.out}")
     return 0

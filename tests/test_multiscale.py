@@ -1,7 +1,7 @@
 """The seta scenario end to end on a coarse seta (1 element per branch, 500 nm steps), in-process,
 with the tip law of the paper's spatula mesh: the results folder, JSON and CSV that define P_max
-alike and say which rows are equilibria, and a replay whose curve is P against u with its saved
-layout."""
+alike and say which rows are equilibria, every recorded equilibrium stable, and a replay whose
+curve is P against u with its saved layout."""
 import csv
 import importlib.util
 import json
@@ -20,7 +20,7 @@ def seta_run(tmp_path_factory):
     shutil.copy(LAW, base / "spatula" / "spatula_pulloff.json")
     out = base / "seta"
     argv = ["--out", str(out), "--spatula", str(base / "spatula"), "--n-per-branch", "1", "--du", "500",
-            "--device", "cpu", "--quiet"]
+            "--device", "cpu", "--quiet", "--check-stability"]
     if importlib.util.find_spec("rerun") is not None:
         argv += ["--record", str(out / "seta.rrd")]
     assert script("seta_pulloff.py").main(argv) == 0
@@ -44,6 +44,17 @@ def test_json_and_csv_define_P_max_alike_and_mark_cascade_states(seta_run):
     assert "equilibrium" in s["P_max_definition"] and set(s["csv_kind"]) == kinds
     assert s["spatula_H_sp_nm"] == json.loads(LAW.read_text())["H_sp_nm"]
     assert s["solver"] == "newton" and s["newton_tangent"] == "exact" and s["u_max_nm"] == 10000.0
+
+
+def test_every_recorded_equilibrium_is_stable(seta_run):
+    """``--check-stability``: the negative eigenvalues of every row's tangent, in the CSV, and the
+    JSON's counts of saddles and singular tangents; the route's equilibria are all stable."""
+    s = json.loads((seta_run / "seta_pulloff.json").read_text())
+    rows = list(csv.DictReader(open(seta_run / "seta_pulloff.csv")))
+    counts = [int(r["negative_eigenvalues"]) for r in rows]
+    assert s["stability_checked"] is True
+    assert s["n_unstable_equilibria"] == sum(c > 0 for c in counts) and s["n_singular_equilibria"] == counts.count(-1)
+    assert counts == [0] * len(rows)
 
 
 def test_replay_plots_P_against_u_in_its_saved_layout(seta_run):

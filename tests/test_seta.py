@@ -67,7 +67,8 @@ def test_each_step_continues_its_branch_and_cascades_flow(law):
     step and never in a release cascade. Where the branch the step starts on reaches the step's u,
     the step's equilibrium is on it: Newton along the step in ten sub-steps from the previous
     equilibrium (the quasi-static path, the tips' branches held) lands on it to 1e-6 nm (the flow
-    alone, newton_first_step=0, does not at this mesh and step: docs/benchmarks.md)."""
+    alone, newton_first_step=0, does not at this mesh and step: docs/benchmarks.md). Every recorded
+    equilibrium is stable (``SetaConfig.check_stability``)."""
     ss = build_seta_scene(SetaParams(H_sp=law_H(), n_per_branch=2), law, device="cpu")
     du = 100.0
     solver = solver_route(ss.scene, **route_settings(seta_preset()))
@@ -78,7 +79,8 @@ def test_each_step_continues_its_branch_and_cascades_flow(law):
         calls.append(kw.get("newton_first", solver.newton_first))
         return solve(state, control, **kw)
     solver.solve = spy
-    res = SetaPulloff(ss, solver, SetaConfig(du=du, u_max=6000.0, newton_first_step=25), progress=False).run()
+    res = SetaPulloff(ss, solver, SetaConfig(du=du, u_max=6000.0, newton_first_step=25, check_stability=True),
+                      progress=False).run()
     solver.solve = solve
     first = [k == 0 or r.u != res.rows[k - 1].u for k, r in enumerate(res.rows)]
     assert not all(first)  # some steps had release cascades
@@ -99,5 +101,6 @@ def test_each_step_continues_its_branch_and_cascades_flow(law):
         if r.branch == "pull":
             prev = r.state
     assert on_path >= 20
+    assert [r.negative_eigenvalues for r in res.rows] == [0] * len(res.rows)  # every landing stable
     with pytest.raises(ValueError, match="newton_first_step"):
         SetaPulloff(ss, Relaxation(ss.scene), SetaConfig(newton_first_step=25))

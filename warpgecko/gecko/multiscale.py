@@ -131,12 +131,13 @@ def seta_params(H_sp: float, soft: bool = False, **kw) -> SetaParams:
 
 
 def seta_pulloff(params: SetaParams, law: TipLaw | list[TipLaw], settings: dict, device=None, progress: bool = True,
-                 source: dict | None = None, law_of_tip=None) -> SetaRun:
+                 source: dict | None = None, law_of_tip=None, check_stability: bool = False) -> SetaRun:
     """The seta pull-off (``seta_pulloff.SetaPulloff``) with the tip law ``law`` at its tips and the
     route, step ``du`` and end ``u_max`` (nm) of ``settings`` (``presets.seta_preset``, possibly with
     changes; its ``soft`` says which of the paper's values to compare with). ``source``: where the
     law came from, added to the summary. A list of laws with ``law_of_tip`` (each tip's index into
-    it, ``tip_law.draw_tip_laws``) gives every tip its own law. Raises ValueError if ``u_max`` cannot reach the release
+    it, ``tip_law.draw_tip_laws``) gives every tip its own law. ``check_stability``: count the negative
+    eigenvalues of every recorded equilibrium's tangent (``SetaConfig``). Raises ValueError if ``u_max`` cannot reach the release
     (``release_bound``), NotConverged where the protocol cannot go on."""
     if not settings["u_max"] > release_bound(law):
         raise ValueError(f"u_max = {settings['u_max']:g} nm cannot reach the seta's release: a tip lets go only "
@@ -146,7 +147,8 @@ def seta_pulloff(params: SetaParams, law: TipLaw | list[TipLaw], settings: dict,
     route = route_settings(settings)
     first = settings.get("newton_first_step", 0) if route["solver"] == "newton" else 0
     result = SetaPulloff(ss, solver_route(ss.scene, **route),
-                         SetaConfig(du=settings["du"], u_max=settings["u_max"], newton_first_step=first),
+                         SetaConfig(du=settings["du"], u_max=settings["u_max"], newton_first_step=first,
+                                    check_stability=check_stability),
                          progress=progress).run()
     wall = time.perf_counter() - t0
     out = seta_summary(result, ss)

@@ -24,6 +24,7 @@ from ..scene import Scene
 from .seta import Seta, SetaParams, build_seta
 from ..solvers.hybrid import RelaxThenNewton
 from ..solvers.result import NotConverged
+from ..solvers.stability import negative_eigenvalues
 from .tip_law import TipLaw, tip_laws
 from ..validation import positive, positive_int
 
@@ -66,6 +67,8 @@ class SetaRow:
     iterations: int
     residual: float
     switched: int  # tips that switched after this equilibrium
+    # negative eigenvalues of the tangent (``solvers.stability``; 0 stable, -1 singular); None: not checked
+    negative_eigenvalues: int | None = None
 
 
 @dataclass
@@ -80,6 +83,8 @@ class SetaConfig:
     # the continuation of the branch the step starts on, from Newton's linear predictor; the solves
     # of a release cascade (after tips switched) go by the route's own setting
     newton_first_step: int = 0
+    # count the negative eigenvalues of every recorded equilibrium's tangent (``solvers.stability``)
+    check_stability: bool = False
 
     def __post_init__(self):
         positive("du (nm)", self.du)
@@ -131,9 +136,10 @@ class SetaPulloff:
             state = res.state
             n_att = int(self.ss.tips.attached(state).sum())
             P = self._P(state)
+            unstable = int(negative_eigenvalues(self.ss.scene, state, self.ctl)[0]) if self.cfg.check_stability else None
             switched = self.ss.scene.update_events(state)
             rows.append(SetaRow(u, P, n_att, "cascade" if switched else "pull", state.copy() if switched else state,
-                                res.iterations, res.max_residual, switched))
+                                res.iterations, res.max_residual, switched, unstable))
             if switched == 0:
                 return state
         raise NotConverged(f"tip releases did not settle within {self.cfg.max_cascade} solves at u = {u:.3f} nm")
@@ -196,13 +202,27 @@ def summary(result: SetaResult, ss: SetaScene) -> dict:
         "n_elements": rep["n_elements"],
         "n_rows": len(result.rows),
         "iterations_total": int(sum(r.iterations for r in result.rows)),
+        **stability_summary(result),
     }
+
+
+def stability_summary(result: SetaResult) -> dict:
+    """How many recorded equilibria (both kinds) are saddles (a negative eigenvalue of the tangent)
+    or singular; None where the run did not check (``SetaConfig.check_stability``)."""
+    counts = [r.negative_eigenvalues for r in result.rows]
+    checked = all(c is not None for c in counts)
+    return {"stability_checked": checked,
+            "n_unstable_equilibria": sum(c > 0 for c in counts) if checked else None,
+            "n_singular_equilibria": sum(c < 0 for c in counts) if checked else None}
 
 
 def csv_rows(result: SetaResult) -> list[dict]:
     """One row per solve. ``kind``: 'equilibrium' (the step's equilibrium, a point of the curve) or
     'cascade' (an equilibrium with the tips' branches held, after which more tips switched: a state
-    inside a release cascade, not a point of the pull-off curve)."""
+    inside a release cascade, not a point of the pull-off curve); ``negative_eigenvalues`` (where
+    checked): of its tangent, 0 at a stable equilibrium."""
     return [{"u_um": r.u * 1e-3, "P_uN": r.P * 1e-3, "n_attached": r.n_attached, "branch": r.branch,
              "kind": "equilibrium" if r.branch == "pull" else "cascade",
-             "switched": r.switched, "iterations": r.iterations, "residual": r.residual} for r in result.rows]
+             "switched": r.switched, "iterations": r.iterations, "residual": r.residual,
+             **({} if r.negative_eigenvalues is None else {"negative_eigenvalues": r.negative_eigenvalues})}
+            for r in result.rows]

@@ -94,5 +94,8 @@ def seta_report(s: dict) -> list[str]:
               "L_se_um", "L_sh_um"):
         ref = s["paper"].get(k)
         lines.append(f"  {k:22s} {s[k]:10.4g}" + (f"   (paper {ref})" if ref else ""))
+    if s.get("stability_checked"):
+        lines.append(f"  unstable equilibria    {s['n_unstable_equilibria']:10d}   of {s['n_rows']} "
+                     f"(singular: {s['n_singular_equilibria']})")
     lines.append(f"  wall time              {s['wall_s']:10.1f} s")
     return lines

@@ -24,7 +24,7 @@ import scipy.sparse.linalg as spla
 import warp as wp
 
 from ..kernels.tree_solve import tree_solve
-from .tangent import tangent_pattern
+from .tangent import free_dofs, tangent_pattern
 
 #: accepted componentwise backward error of a tree solve (measured on the tests' tangents: tree
 #: ~1e-15, SuperLU 1e-14 to 6e-12)
@@ -105,15 +105,42 @@ class TreeSolver:
         self.tiny = m.dtype(PIVOT_EPS * float(np.finfo(t.np).eps))
         self._factored = None  # (the blocks factored, per copy ok, det sign)
         self.factorizations = 0  # matrices eliminated (each then serves any number of right-hand sides)
+        self._cmds = None  # the recorded launches of both sweeps (``_commands``)
+
+    def _commands(self, blocks: wp.array):
+        """The launches of ``factor`` and ``substitute``, recorded once (``wp.launch(record_cmd=True)``:
+        arguments packed once, replayed at a quarter of a launch's cost), their matrix set to
+        ``blocks``: (factor's per level, leaves first; forward's, leaves first; back's, root first;
+        the backward error's)."""
+        kern, f, dev = self._k, self.forest, self.scene.model.device
+        if self._cmds is None:
+            levels = range(len(self.level_sizes))
+
+            def rec(kernel, lv, inputs, outputs):
+                return wp.launch(kernel, dim=self.level_sizes[lv], device=dev, inputs=inputs, outputs=outputs,
+                                 record_cmd=True)
+            factor = [rec(kern.factor, lv, [f, blocks, int(self.level_first[lv]), self.tiny],
+                          [self._G, self._U, self._Df, self._Lf, self._piv, self._ok, self._sign]) for lv in reversed(levels)]
+            forward = [rec(kern.forward, lv, [f, blocks, self._rhs, int(self.level_first[lv]), self._Df, self._Lf,
+                                              self._piv], [self._y, self._u]) for lv in reversed(levels)]
+            back = [rec(kern.back, lv, [f, int(self.level_first[lv]), self._G, self._y], [self._xs, self._x])
+                    for lv in levels]
+            error = wp.launch(kern.backward_error, dim=self.pattern.n_groups, device=dev,
+                              inputs=[self._indptr, self._indices, blocks, self._x, self._rhs, self._group_free],
+                              outputs=[self._error], record_cmd=True)
+            self._cmds = [blocks, factor, forward, back, error]
+        elif self._cmds[0] is not blocks:
+            for cmd in self._cmds[1] + self._cmds[2] + [self._cmds[4]]:
+                cmd.set_param_by_name("blocks", blocks)
+            self._cmds[0] = blocks
+        return self._cmds[1:]
 
     def factor(self, blocks: wp.array) -> None:
         """Eliminate ``blocks`` (as ``TangentPattern.assemble`` returns them) for every copy; then
         ``substitute`` solves with them (until the next ``factor``)."""
-        m, kern, f, dev = self.scene.model, self._k, self.forest, self.scene.model.device
-        for lv in reversed(range(len(self.level_sizes))):
-            wp.launch(kern.factor, dim=self.level_sizes[lv], device=dev,
-                      inputs=[f, blocks, int(self.level_first[lv]), self.tiny],
-                      outputs=[self._G, self._U, self._Df, self._Lf, self._piv, self._ok, self._sign])
+        m = self.scene.model
+        for cmd in self._commands(blocks)[0]:
+            cmd.launch()
         B, S = m.n_copies, self.n_supernodes
         ok = np.bincount(self.copy_of, weights=self._ok.numpy()[:S] == 0, minlength=B) == 0
         sign = 1 - 2 * (np.bincount(self.copy_of, weights=self._sign.numpy()[:S] < 0, minlength=B) % 2)
@@ -130,19 +157,12 @@ class TreeSolver:
         if self._factored is None:
             raise RuntimeError("TreeSolver.substitute before factor")
         blocks, ok, sign = self._factored
-        m, kern, f, dev = self.scene.model, self._k, self.forest, self.scene.model.device
+        m = self.scene.model
         self._rhs.assign(np.asarray(rhs, dtype=m.types.np).reshape(-1, 3))
         self._x.zero_()
-        for lv in reversed(range(len(self.level_sizes))):
-            wp.launch(kern.forward, dim=self.level_sizes[lv], device=dev,
-                      inputs=[f, blocks, self._rhs, int(self.level_first[lv]), self._Df, self._Lf, self._piv],
-                      outputs=[self._y, self._u])
-        for lv in range(len(self.level_sizes)):
-            wp.launch(kern.back, dim=self.level_sizes[lv], device=dev,
-                      inputs=[f, int(self.level_first[lv]), self._G, self._y], outputs=[self._xs, self._x])
-        wp.launch(kern.backward_error, dim=self.pattern.n_groups, device=dev,
-                  inputs=[self._indptr, self._indices, blocks, self._x, self._rhs, self._group_free],
-                  outputs=[self._error])
+        _, forward, back, error = self._commands(blocks)
+        for cmd in forward + back + [error]:
+            cmd.launch()
         err = self._error.numpy()
         N = m.n_nodes
         error = np.maximum(np.maximum.reduceat(err[:N], self._node_start),
@@ -166,10 +186,7 @@ class LinearSolver:
     def __init__(self, scene):
         self.scene = scene
         m = scene.model
-        self.free = np.flatnonzero(np.concatenate([np.repeat(scene.node_free.astype(bool), 3),
-                                                   np.repeat(scene.frame_free.astype(bool), 3)]))
-        copy = np.concatenate([np.repeat(m.host["node_copy"], 3), np.repeat(m.host["frame_copy"], 3)])
-        self.free_copy = copy[self.free]  # the copy of each free DOF
+        self.free, self.free_copy = free_dofs(scene)  # the free DOFs and the copy of each
         self._copy_free = [np.flatnonzero(self.free_copy == c) for c in range(m.n_copies)]
         try:
             self.tree = TreeSolver(scene)

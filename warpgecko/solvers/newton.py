@@ -57,7 +57,7 @@ from . import convergence
 from .linear import LinearSolver, NotATree, node_forest, tree_chains
 from ..state import State
 from .result import NOT_ASKED, SolveResult, copy_mask, joined_reasons
-from .tangent import stiffness, tangent_pattern
+from .tangent import dof_copy, free_dofs, stiffness, tangent_pattern
 from ..kernels.tree_place import tree_place
 
 #: Newton's default force tolerance (where the round-off floor allows it; else 30 x the floor)
@@ -96,15 +96,11 @@ class Newton:
         self.max_iter = positive_int("max_iter", max_iter, 0)
         self.max_halvings = positive_int("max_halvings", max_halvings)
         m = scene.model
-        node_dofs = np.repeat(scene.node_free.astype(bool), 3)
-        frame_dofs = np.repeat(scene.frame_free.astype(bool), 3)
-        self.free = np.flatnonzero(np.concatenate([node_dofs, frame_dofs]))
+        self.free, self._copy = free_dofs(scene)  # the free DOFs and the copy of each
         # DOF -> length measure (nm per nm, or per rad: the frame length) / L_s, and DOF -> copy
         w = np.concatenate([np.ones(3 * m.n_nodes), np.repeat(m.host["frame_length"], 3)]) / scene.length_scale
         self._w = w[self.free]
-        copy = np.concatenate([np.repeat(m.host["node_copy"], 3), np.repeat(m.host["frame_copy"], 3)])
-        self._copy = copy[self.free]
-        self._dof_copy = copy  # every DOF's copy
+        self._dof_copy = dof_copy(m)  # every DOF's copy
         self._count = np.bincount(self._copy, minlength=m.n_copies)
         self._measure = convergence.Measure(scene)
         self._tree = TreePlacement.of(scene)
@@ -497,18 +493,21 @@ class TreePlacement:
         self._sign = wp.array(sign, dtype=m.dtype, device=dev)
         self._x = wp.zeros(m.n_nodes, dtype=t.vec3, device=dev)
         self._d = wp.zeros(m.n_edges, dtype=t.vec3, device=dev)
-        self._k = tree_place(m.dtype)
-        self.device = dev
+        k = tree_place(m.dtype)
+        # one launch per level, recorded once (``wp.launch(record_cmd=True)``: replayed without
+        # packing its arguments again)
+        self._cmds = [wp.launch(k.place, dim=size, device=dev,
+                                inputs=[self._chain_start, self._members, self._level_chains, int(first), self._parent,
+                                        self._edge, self._sign, self._d], outputs=[self._x], record_cmd=True)
+                      for size, first in zip(self.level_sizes, self.level_first)]
 
     def place(self, x: np.ndarray, d: np.ndarray) -> np.ndarray:
         """x (n_nodes x 3, nm) with the non-root nodes rebuilt from the edge vectors d (n_edges x 3,
         nm); a new array (not a view of the device buffer, which the next call overwrites)."""
         self._x.assign(x)
         self._d.assign(d)
-        for size, first in zip(self.level_sizes, self.level_first):
-            wp.launch(self._k.place, dim=size, device=self.device,
-                      inputs=[self._chain_start, self._members, self._level_chains, int(first), self._parent,
-                              self._edge, self._sign, self._d], outputs=[self._x])
+        for cmd in self._cmds:
+            cmd.launch()
         return self._x.numpy().copy()
 
     @classmethod

@@ -90,6 +90,18 @@ def tangent_pattern(scene) -> TangentPattern:
     return pat
 
 
+def dof_copy(model) -> np.ndarray:
+    """The copy of every DOF (global numbering)."""
+    return np.concatenate([np.repeat(model.host["node_copy"], 3), np.repeat(model.host["frame_copy"], 3)])
+
+
+def free_dofs(scene) -> tuple[np.ndarray, np.ndarray]:
+    """(the free DOFs in the global numbering, the copy of each): the rows and columns of K_ff."""
+    free = np.flatnonzero(np.concatenate([np.repeat(scene.node_free.astype(bool), 3),
+                                          np.repeat(scene.frame_free.astype(bool), 3)]))
+    return free, dof_copy(scene.model)[free]
+
+
 def stiffness(scene, state, exact: bool = False, control=None) -> sp.bsr_matrix:
     """Sparse tangent K (n_dofs x n_dofs, 3x3 blocks) at ``state`` of all static effects under
     ``control`` (its activations; None: their defaults): each effect's own (possibly approximate)
