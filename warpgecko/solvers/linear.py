@@ -109,25 +109,22 @@ class TreeSolver:
 
     def _commands(self, blocks: wp.array):
         """The launches of ``factor`` and ``substitute``, recorded once (``wp.launch(record_cmd=True)``:
-        arguments packed once, replayed at a quarter of a launch's cost), their matrix set to
-        ``blocks``: (factor's per level, leaves first; forward's, leaves first; back's, root first;
-        the backward error's)."""
+        their arguments packed once, not at every replay), their matrix set to ``blocks``: (factor's
+        per level, leaves first; forward's, leaves first; back's, root first; the backward error's)."""
         kern, f, dev = self._k, self.forest, self.scene.model.device
         if self._cmds is None:
-            levels = range(len(self.level_sizes))
+            levels, size, first = range(len(self.level_sizes)), self.level_sizes, self.level_first
 
-            def rec(kernel, lv, inputs, outputs):
-                return wp.launch(kernel, dim=self.level_sizes[lv], device=dev, inputs=inputs, outputs=outputs,
-                                 record_cmd=True)
-            factor = [rec(kern.factor, lv, [f, blocks, int(self.level_first[lv]), self.tiny],
-                          [self._G, self._U, self._Df, self._Lf, self._piv, self._ok, self._sign]) for lv in reversed(levels)]
-            forward = [rec(kern.forward, lv, [f, blocks, self._rhs, int(self.level_first[lv]), self._Df, self._Lf,
-                                              self._piv], [self._y, self._u]) for lv in reversed(levels)]
-            back = [rec(kern.back, lv, [f, int(self.level_first[lv]), self._G, self._y], [self._xs, self._x])
-                    for lv in levels]
-            error = wp.launch(kern.backward_error, dim=self.pattern.n_groups, device=dev,
-                              inputs=[self._indptr, self._indices, blocks, self._x, self._rhs, self._group_free],
-                              outputs=[self._error], record_cmd=True)
+            def rec(kernel, dim, inputs, outputs):
+                return wp.launch(kernel, dim=dim, device=dev, inputs=inputs, outputs=outputs, record_cmd=True)
+            factor = [rec(kern.factor, size[lv], [f, blocks, int(first[lv]), self.tiny],
+                          [self._G, self._U, self._Df, self._Lf, self._piv, self._ok, self._sign])
+                      for lv in reversed(levels)]
+            forward = [rec(kern.forward, size[lv], [f, blocks, self._rhs, int(first[lv]), self._Df, self._Lf, self._piv],
+                           [self._y, self._u]) for lv in reversed(levels)]
+            back = [rec(kern.back, size[lv], [f, int(first[lv]), self._G, self._y], [self._xs, self._x]) for lv in levels]
+            error = rec(kern.backward_error, self.pattern.n_groups,
+                        [self._indptr, self._indices, blocks, self._x, self._rhs, self._group_free], [self._error])
             self._cmds = [blocks, factor, forward, back, error]
         elif self._cmds[0] is not blocks:
             for cmd in self._cmds[1] + self._cmds[2] + [self._cmds[4]]:
