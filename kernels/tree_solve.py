@@ -116,6 +116,31 @@ def tree_solve(dtype) -> SimpleNamespace:
         return D, L, piv, ok, sign
 
     @wp.func
+    def negative_pivots(D: mat66):
+        """The number of negative eigenvalues of the symmetric part of D (Sylvester's law of
+        inertia): the negative pivots of its symmetric elimination without interchanges; -1 if a
+        pivot is zero (the count undetermined)."""
+        S = dtype(0.5) * (D + wp.transpose(D))
+        count = int(0)
+        zero = int(0)
+        for k in range(6):
+            pv = S[k, k]
+            if pv == dtype(0.0):
+                zero = 1
+            else:
+                if pv < dtype(0.0):
+                    count = count + 1
+                for i in range(6):
+                    if i > k:
+                        f = S[i, k] / pv
+                        for j in range(6):
+                            if j > k:
+                                S[i, j] = S[i, j] - f * S[k, j]
+        if zero == 1:
+            count = -1
+        return count
+
+    @wp.func
     def substitute(D: mat66, L: mat66, piv: vec6i, b: vec6):
         """D^-1 b from the factors of ``lu``: the row swaps and eliminations of its steps, then back
         substitution."""
@@ -143,8 +168,11 @@ def tree_solve(dtype) -> SimpleNamespace:
     @kernel
     def factor(f: Forest, blocks: wp.array(dtype=vec3), first: int, tiny: dtype, G: wp.array(dtype=mat66),
                U: wp.array(dtype=mat66), Df: wp.array(dtype=mat66), Lf: wp.array(dtype=mat66),
-               piv: wp.array(dtype=vec6i), ok: wp.array(dtype=wp.int32), sign: wp.array(dtype=wp.int32)):
-        """Eliminate the chains level_chains[first + tid], leaf end first (the matrix alone)."""
+               piv: wp.array(dtype=vec6i), ok: wp.array(dtype=wp.int32), sign: wp.array(dtype=wp.int32),
+               negative: wp.array(dtype=wp.int32)):
+        """Eliminate the chains level_chains[first + tid], leaf end first (the matrix alone); per
+        supernode the sign of its pivot block's determinant and its count of negative eigenvalues
+        (``negative_pivots``: summed over a symmetric matrix's supernodes, its inertia)."""
         c = f.level_chains[first + wp.tid()]
         for m in range(f.chain_start[c], f.chain_start[c + 1]):
             e = f.members[m]
@@ -159,6 +187,7 @@ def tree_solve(dtype) -> SimpleNamespace:
                     scale[j] = wp.max(scale[j], wp.abs(D[i, j]))
             for k in range(f.child_start[e], f.child_start[e + 1]):
                 D = D - U[f.child[k]]
+            negative[e] = negative_pivots(D)
             De, Le, pe, good, sg = lu(D, tiny, scale)
             p = f.parent[e]
             Ge = mat66()

@@ -97,6 +97,7 @@ class TreeSolver:
         self._piv = wp.zeros(n, dtype=kern.vec6i, device=dev)
         self._y, self._u, self._xs = (wp.zeros(n, dtype=kern.vec6, device=dev) for _ in range(3))
         self._ok, self._sign = wp.zeros(n, dtype=wp.int32, device=dev), wp.zeros(n, dtype=wp.int32, device=dev)
+        self._negative = wp.zeros(n, dtype=wp.int32, device=dev)
         self._rhs = wp.zeros(pat.n_groups, dtype=t.vec3, device=dev)
         self._x = wp.zeros(pat.n_groups, dtype=t.vec3, device=dev)
         self._indptr, self._indices = i32(pat.indptr), i32(pat.indices)
@@ -106,6 +107,10 @@ class TreeSolver:
         self._factored = None  # (the blocks factored, per copy ok, det sign)
         self.factorizations = 0  # matrices eliminated (each then serves any number of right-hand sides)
         self._cmds = None  # the recorded launches of both sweeps (``_commands``)
+        # per copy, the last factored matrix's negative eigenvalues (of its symmetric part, where
+        # that matrix is symmetric: the pivot blocks' counts summed, Haynsworth's inertia
+        # additivity); -1 where a pivot block's count was undetermined
+        self.inertia = np.zeros(m.n_copies, dtype=np.int64)
 
     def _commands(self, blocks: wp.array):
         """The launches of ``factor`` and ``substitute``, recorded once (``wp.launch(record_cmd=True)``:
@@ -118,7 +123,7 @@ class TreeSolver:
             def rec(kernel, dim, inputs, outputs):
                 return wp.launch(kernel, dim=dim, device=dev, inputs=inputs, outputs=outputs, record_cmd=True)
             factor = [rec(kern.factor, size[lv], [f, blocks, int(first[lv]), self.tiny],
-                          [self._G, self._U, self._Df, self._Lf, self._piv, self._ok, self._sign])
+                          [self._G, self._U, self._Df, self._Lf, self._piv, self._ok, self._sign, self._negative])
                       for lv in reversed(levels)]
             forward = [rec(kern.forward, size[lv], [f, blocks, self._rhs, int(first[lv]), self._Df, self._Lf, self._piv],
                            [self._y, self._u]) for lv in reversed(levels)]
@@ -141,6 +146,10 @@ class TreeSolver:
         B, S = m.n_copies, self.n_supernodes
         ok = np.bincount(self.copy_of, weights=self._ok.numpy()[:S] == 0, minlength=B) == 0
         sign = 1 - 2 * (np.bincount(self.copy_of, weights=self._sign.numpy()[:S] < 0, minlength=B) % 2)
+        neg = self._negative.numpy()[:S]
+        undetermined = np.bincount(self.copy_of, weights=neg < 0, minlength=B) > 0
+        self.inertia = np.where(undetermined, -1, np.bincount(self.copy_of, weights=np.maximum(neg, 0),
+                                                             minlength=B)).astype(np.int64)
         self._factored = (blocks, ok, sign.astype(np.int64))
         self.factorizations += 1
 

@@ -13,6 +13,14 @@ per step (K's tree elimination, ``solvers.linear``):
 
     (D/dt + K) dq = g(q),      q <- q (+) dq   (``Newton``'s placement, with its trust region).
 
+Backward Euler follows the flow down the energy only while D/dt + K is positive definite: with K
+indefinite (an unstable configuration, a saddle) a step past dt = 1/|lambda| turns into Newton's
+step, which converges onto a saddle as readily as onto a minimum. The tree elimination counts the
+negative eigenvalues of every matrix it factors (``TreeSolver.inertia``); a step whose matrix has
+one is rejected and dt halved, so that the flow leaves a saddle instead of landing on it (on the
+soft seta's first release it had, docs/benchmarks.md). On a network with loops (no tree
+elimination) this guard is off.
+
 The pseudo-time step dt is controlled by how well that one linear solve met the implicit equation:
 the simplified correction dq' = (D/dt + K)^-1 [g(q (+) dq) - D dq/dt] (the same factorization)
 gives theta = |dq'| / |dq| (``Newton``'s scaled norm). A step with theta <= ``theta_max`` is
@@ -41,6 +49,7 @@ DT0 = 1.0  # the first pseudo-time step: D/dt of the order of K's own diagonal
 GROWTH = 4.0  # the largest growth of dt after an accepted step
 SHRINK = 0.1  # the largest reduction of dt after a rejected step
 DT_MIN = 1e-8  # a copy whose dt falls below this gives up
+INDEFINITE = 0.5  # the reduction of dt after a step whose matrix D/dt + K was indefinite
 
 
 class PseudoTime:
@@ -104,6 +113,9 @@ class PseudoTime:
                 D = np.maximum(np.asarray(abs(K).sum(axis=1)).ravel(), np.finfo(float).tiny)
             solve = nw._factor(self._shifted(K, base, D, dt))
             dq, ok = solve(g[nw.free])
+            tree = nw._linear.tree
+            indefinite = active & (tree.inertia != 0) if tree is not None else np.zeros(B, dtype=bool)
+            ok &= ~indefinite
             dq[~(active & ok)[free_copy]] = 0.0
             steps[active] += 1
             moving = active & ok
@@ -121,7 +133,8 @@ class PseudoTime:
                 factor = 0.5 * self.theta_max / theta
             factor = np.where(np.isfinite(factor), factor, SHRINK)
             dt = np.where(accept & (a == 1.0), dt * np.minimum(GROWTH, factor), dt)
-            dt = np.where(reject, dt * np.clip(factor, SHRINK, 0.5), dt)
+            dt = np.where(reject & ~indefinite, dt * np.clip(factor, SHRINK, 0.5), dt)
+            dt = np.where(indefinite, dt * INDEFINITE, dt)
             if reject.any():  # the rejected copies back where their step started
                 nw._move(st, x0, q0, dq, a, accept)
             if not accept.any():
