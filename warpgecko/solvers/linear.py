@@ -24,7 +24,7 @@ import scipy.sparse.linalg as spla
 import warp as wp
 
 from ..kernels.tree_solve import tree_solve
-from .tangent import free_dofs, tangent_pattern
+from .tangent import free_dofs, group_copy, tangent_pattern
 
 #: accepted componentwise backward error of a tree solve (measured on the tests' tangents: tree
 #: ~1e-15, SuperLU 1e-14 to 6e-12)
@@ -77,7 +77,7 @@ class TreeSolver:
         diag = np.stack([pat.slots_of(groups[:, a], groups[:, b]) for a, b in ab], axis=1)
         up = np.stack([pat.slots_of(groups[:, a], pg[:, b]) for a, b in ab], axis=1)
         down = np.stack([pat.slots_of(pg[:, a], groups[:, b]) for a, b in ab], axis=1)
-        self.copy_of = np.concatenate([m.host["node_copy"], m.host["frame_copy"]])[groups[:, 0]]  # per supernode
+        self.copy_of = group_copy(m)[groups[:, 0]]  # per supernode
         self._node_start = np.array([sl.start for sl in m.copy_slices("node")])
         self._frame_start = np.array([sl.start for sl in m.copy_slices("frame")])
         dev, t = m.device, m.types

@@ -43,7 +43,7 @@ import numpy as np
 
 from ..validation import positive, positive_int
 from .result import NOT_ASKED, SolveResult, copy_mask, joined_reasons
-from .tangent import stiffness
+from .tangent import group_copy, stiffness
 
 DT0 = 1.0  # the first pseudo-time step: D/dt of the order of K's own diagonal
 GROWTH = 4.0  # the largest growth of dt after an accepted step
@@ -65,8 +65,7 @@ class PseudoTime:
         self.theta_max = float(positive("theta_max (accepted contraction of the implicit step)", theta_max))
         if self.theta_max >= 1.0:
             raise ValueError(f"theta_max must lie in (0, 1); got {theta_max!r}")
-        m = self.scene.model
-        self._group_copy = np.concatenate([m.host["node_copy"], m.host["frame_copy"]])
+        self._group_copy = group_copy(self.scene.model)
 
     def _shifted(self, K, base, D, dt):
         """K's blocks set to ``base`` + diag(D / dt) (dt per copy), in place."""

@@ -90,9 +90,14 @@ def tangent_pattern(scene) -> TangentPattern:
     return pat
 
 
+def group_copy(model) -> np.ndarray:
+    """The copy of every DOF group (node n -> group n, frame k -> N + k)."""
+    return np.concatenate([model.host["node_copy"], model.host["frame_copy"]])
+
+
 def dof_copy(model) -> np.ndarray:
-    """The copy of every DOF (global numbering)."""
-    return np.concatenate([np.repeat(model.host["node_copy"], 3), np.repeat(model.host["frame_copy"], 3)])
+    """The copy of every DOF (global numbering: three per group)."""
+    return np.repeat(group_copy(model), 3)
 
 
 def free_dofs(scene) -> tuple[np.ndarray, np.ndarray]:
