@@ -213,14 +213,14 @@ def test_batch_of_copies_in_one_launch_per_level():
 
 @pytest.mark.parametrize("name", ["cantilever", "tree", "seta"])
 def test_tree_placement_equals_the_serial_rebuild(name):
-    """Newton's position update on a tree (``TreePlacement``, one Warp launch per chain level)
+    """Newton's position update on a tree (``Placement``, one Warp launch per chain level)
     equals the serial rebuild parent by parent in numpy, bit for bit, and has one chain level
     per branching level; a network with a loop has none."""
-    from warpgecko.solvers.newton import TreePlacement
+    from warpgecko.solvers.placement import Placement
 
     scene = {"cantilever": lambda: cantilever(30, length=300.0).scene,
              "tree": lambda: branched_scene(levels=2, fan=3)[0], "seta": lambda: case("seta")[0]}[name]()
-    tp = TreePlacement.of(scene)
+    tp = Placement(scene)
     m, h = scene.model, scene.model.host
     rng = np.random.default_rng(3)
     x0, d = rng.normal(size=(m.n_nodes, 3)), rng.normal(size=(m.n_edges, 3))
@@ -237,6 +237,6 @@ def test_tree_placement_equals_the_serial_rebuild(name):
     for n in order:
         a, e, s = parent[n]
         want[n] = want[a] + s * d[e]
-    assert np.array_equal(tp.place(x0, d), want)
+    assert np.array_equal(tp.rebuild(x0, d), want)
     assert len(tp.level_sizes) == {"cantilever": 1, "tree": 3, "seta": 5}[name]
-    assert TreePlacement.of(ring_scene()) is None
+    assert Placement(ring_scene()).tree is None

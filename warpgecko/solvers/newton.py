@@ -17,9 +17,9 @@ the test does not depend on how stiff each DOF is, and it needs no energy (the p
 dead moments have none). No step rotates a frame by more than MAX_ROTATION or moves a node by more
 than L_s (a trust region for nearly singular tangents).
 
-Position update (``_place``): the linearized step moves nodes along the tangent of a rotation, so a
-full step that turns an edge by theta stretches it by theta^2/2 -- in a nearly inextensible rod a
-force far above the load, which no line search on the residual, the energy or the simplified
+Position update (``solvers.placement``, on the device): the linearized step moves nodes along the
+tangent of a rotation, so a full step that turns an edge by theta stretches it by theta^2/2 -- in a
+nearly inextensible rod a force far above the load, which no line search on the residual, the energy or the simplified
 correction accepts (the old residual line search stalled). On a tree held at one clamped node per
 component the positions are rebuilt edge by edge from the clamp so that each edge's strain stays on
 its linear prediction; other networks update additively.
@@ -54,11 +54,11 @@ import warp as wp
 from .. import so3
 from ..validation import choice, positive_int
 from . import convergence
-from .linear import LinearSolver, NotATree, node_forest, tree_chains
+from .linear import LinearSolver
+from .placement import Placement
 from ..state import State
 from .result import NOT_ASKED, SolveResult, copy_mask, joined_reasons
 from .tangent import dof_copy, free_dofs, stiffness, tangent_pattern
-from ..kernels.tree_place import tree_place
 
 #: Newton's default force tolerance (where the round-off floor allows it; else 30 x the floor)
 FORCE_TOL = 1e-10
@@ -103,7 +103,7 @@ class Newton:
         self._dof_copy = dof_copy(m)  # every DOF's copy
         self._count = np.bincount(self._copy, minlength=m.n_copies)
         self._measure = convergence.Measure(scene)
-        self._tree = TreePlacement.of(scene)
+        self._placement = Placement(scene)
         self._linear = LinearSolver(scene)
         groups = np.arange(m.n_nodes + m.n_frames)
         self._diag = tangent_pattern(scene).slots_of(groups, groups)  # each DOF group's diagonal block (-1: none)
@@ -143,35 +143,12 @@ class Newton:
         np.maximum.at(big, m.host["node_copy"], np.linalg.norm(dx, axis=1) / self.scene.length_scale)
         return np.where(big > 0, np.minimum(1.0, 1.0 / np.where(big > 0, big, 1.0)), 1.0)
 
-    def _place(self, st, x0, q0, dx, dth, a, moving):
-        """st <- (x0, q0) moved by a (dx, dtheta), a per copy, for the copies ``moving`` (the others
-        keep (x0, q0) exactly): q <- exp(a dtheta) q0; positions x0 + a dx, or, on a tree held at
-        one clamped node per component (``TreePlacement``), rebuilt edge by edge from the root with
-        d' = exp(a dtheta_f)(d + a (dd - dtheta_f x d)), which equals d + a dd to first order and
-        keeps each edge's strain on its linear prediction for any a: a large rotation does not
-        stretch a stiff edge."""
-        h = self.scene.model.host
-        a_frame, a_node = a[h["frame_copy"]][:, None], a[h["node_copy"]][:, None]
-        on_frame, on_node = moving[h["frame_copy"]][:, None], moving[h["node_copy"]][:, None]
-        q = so3.quat_mul(so3.quat_from_rotvec(a_frame * dth), q0)
-        st.q.assign(np.where(on_frame, q, q0))
-        if self._tree is None:
-            st.x.assign(np.where(on_node, x0 + a_node * dx, x0))
-            return
-        i, j, f = h["edge_i"], h["edge_j"], h["edge_frame"]
-        a_edge = a[h["edge_copy"]][:, None]
-        d = x0[j] - x0[i]
-        th = dth[f]
-        d_new = so3.rotate(so3.quat_from_rotvec(a_edge * th), d + a_edge * (dx[j] - dx[i] - np.cross(th, d)))
-        x = self._tree.place(x0 + a_node * dx, d_new)  # the roots (clamped nodes) as prescribed
-        st.x.assign(np.where(on_node, x, x0))
-
     def _move(self, st, x0, q0, dq_free, a, moving):
         """st <- (x0, q0) moved by a (per copy) x the free-DOF correction dq_free, for ``moving``."""
         full = np.zeros(self.scene.model.n_dofs)
         full[self.free] = dq_free
         dx, dth = self._split(full)
-        self._place(st, x0, q0, dx, dth, a, moving)
+        self._placement.apply(st, x0, q0, dx, dth, a, moving)
 
     def _factor(self, K):
         """A solver rhs -> (dq_f, ok per copy) of K_ff dq_f = rhs on the free DOFs (one tangent,
@@ -322,7 +299,7 @@ class Newton:
             use = ok[self._copy]
             full[self.free[use]] = dq[use]
             dx, dth = self._split(full)
-            self._place(st, x_old, q_old, dx, dth, np.ones(B), pred)
+            self._placement.apply(st, x_old, q_old, dx, dth, np.ones(B), pred)
             g, res = self._forces(st, control)
             plain = ~pred | ~(self._finite(g) & (res < res_plain))  # keep the better start
             st.assign_copies(State(wp.array(x_new, dtype=m.types.vec3, device=m.device),
@@ -465,60 +442,6 @@ class Newton:
             met2, g, res, d = self._check(st, control)
             met = np.where(back, met2, met)
         return copies & met, g, res, np.where(copies, d, disp)
-
-
-class TreePlacement:
-    """Positions rebuilt edge by edge from the clamped nodes of a tree (``kernels.tree_place``):
-    ``place(x, d)`` returns x with every non-root node at its parent's position plus the signed
-    vector d of the edge that leads to it (parents first), along the chains of the node forest
-    (``linear.node_forest``, ``linear.tree_chains``), one launch per chain level.
-    ``TreePlacement.of(scene)`` is None unless every component is a tree held at exactly one
-    clamped node (then ``Newton._place`` updates positions additively)."""
-
-    def __init__(self, scene, parent, order, edge):
-        m, h = scene.model, scene.model.host
-        _, chains, levels = tree_chains(order, parent)
-        self.level_sizes = [len(lv) for lv in levels]
-        self.level_first = np.concatenate([[0], np.cumsum(self.level_sizes)[:-1]]).astype(int)
-        dev, t = m.device, m.types
-
-        def i32(a):
-            return wp.array(np.ascontiguousarray(a, dtype=np.int32), dtype=wp.int32, device=dev)
-
-        self._chain_start = i32(np.concatenate([[0], np.cumsum([len(c) for c in chains])]))
-        self._members = i32([n for c in chains for n in reversed(c)])  # root end first
-        self._level_chains = i32([c for lv in levels for c in lv])
-        self._parent, self._edge = i32(parent), i32(np.maximum(edge, 0))
-        sign = np.where(h["edge_i"][np.maximum(edge, 0)] == parent, 1.0, -1.0)  # +1: the edge runs parent -> node
-        self._sign = wp.array(sign, dtype=m.dtype, device=dev)
-        self._x = wp.zeros(m.n_nodes, dtype=t.vec3, device=dev)
-        self._d = wp.zeros(m.n_edges, dtype=t.vec3, device=dev)
-        k = tree_place(m.dtype)
-        # one launch per level, recorded once (``wp.launch(record_cmd=True)``: replayed without
-        # packing its arguments again)
-        self._cmds = [wp.launch(k.place, dim=size, device=dev,
-                                inputs=[self._chain_start, self._members, self._level_chains, int(first), self._parent,
-                                        self._edge, self._sign, self._d], outputs=[self._x], record_cmd=True)
-                      for size, first in zip(self.level_sizes, self.level_first)]
-
-    def place(self, x: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """x (n_nodes x 3, nm) with the non-root nodes rebuilt from the edge vectors d (n_edges x 3,
-        nm); a new array (not a view of the device buffer, which the next call overwrites)."""
-        self._x.assign(x)
-        self._d.assign(d)
-        for cmd in self._cmds:
-            cmd.launch()
-        return self._x.numpy().copy()
-
-    @classmethod
-    def of(cls, scene):
-        try:
-            parent, order, edge = node_forest(scene.model, scene.node_free)
-        except NotATree:
-            return None
-        if not np.array_equal(parent < 0, scene.node_free == 0):  # each component rooted at its one clamped node
-            return None
-        return cls(scene, parent, order, edge)
 
 
 def convergence_orders(history, floor: float = 1e-11) -> list[float]:
