@@ -5,7 +5,8 @@ Reads DIR_A/NAME.json and .csv and DIR_B/NAME.json and .csv (NAME: the scenario'
 ``spatula_pulloff`` or ``seta_pulloff``) and reports, for every numeric top-level result that both
 JSON files hold (timings, iteration counts and settings left out), the relative difference
 |a - b| / max(|a|, |b|); for the CSV, whether both have the same rows and branches, and the largest
-difference of each numeric column relative to that column's largest magnitude. Writes OUT (JSON)
+difference of each numeric column that both hold relative to that column's largest magnitude
+(columns only one run holds are named, not compared). Writes OUT (JSON)
 and prints it; exit 1 if any relative difference exceeds --rtol.
 
     python scenarios/compare_runs.py out/cpu out/gpu --name spatula_pulloff --out out/cpu_vs_gpu.json
@@ -53,10 +54,14 @@ def compare(a: Path, b: Path, name: str) -> dict:
     if len(ra) != len(rb):
         out["csv"] = "different number of rows"
         return out
-    text_cols = [c for c in ra[0] if not _is_float(ra[0][c])]
+    shared = [c for c in ra[0] if c in rb[0]]
+    only = sorted(set(ra[0]) ^ set(rb[0]))
+    if only:
+        out["csv_columns_in_one_run_only"] = only  # e.g. the seta's negative_eigenvalues (--check-stability)
+    text_cols = [c for c in shared if not _is_float(ra[0][c])]
     out["same_branches"] = all(x[c] == y[c] for x, y in zip(ra, rb) for c in text_cols if c != "solver")
     cols = {}
-    for c in ra[0]:
+    for c in shared:
         if c in text_cols or c in ("iterations", "residual"):
             continue
         va, vb = [float(r[c]) for r in ra], [float(r[c]) for r in rb]

@@ -203,3 +203,23 @@ def test_an_interrupted_run_says_so_in_one_line_and_leaves_nothing(sig, rc, tmp_
     assert not (tmp_path / "a").exists()
     # without --verbose: no Warp banner, CUDA-driver warning or module-load lines
     assert "initialized" not in err and "CUDA" not in err and "Module " not in err, err
+
+
+def test_compare_runs_names_the_columns_only_one_run_holds(tmp_path):
+    """A seta run with --check-stability has a column the other lacks: the shared columns are
+    compared, the extra one is named, and a real difference still fails."""
+    mod = script("compare_runs.py")
+    rows = [("0.0", "0.0", "1"), ("0.1", "0.25", "2")]
+    for name, extra, p_shift in (("a", False, 0.0), ("b", True, 0.0), ("c", False, 1e-6)):
+        d = tmp_path / name
+        d.mkdir()
+        (d / "seta_pulloff.json").write_text(json.dumps({"P_max_uN": 0.25 + p_shift, "wall_s": 1.0}))
+        head = "u_um,P_uN,n_attached" + (",negative_eigenvalues" if extra else "")
+        lines = [",".join((u, str(float(p) + p_shift), n) + (("0",) if extra else ())) for u, p, n in rows]
+        (d / "seta_pulloff.csv").write_text("\n".join([head] + lines) + "\n")
+    out = tmp_path / "cmp.json"
+    assert mod.main([str(tmp_path / "a"), str(tmp_path / "b"), "--name", "seta_pulloff", "--out", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert result["csv_columns_in_one_run_only"] == ["negative_eigenvalues"]
+    assert set(result["csv_columns_rel"]) == {"u_um", "P_uN", "n_attached"}
+    assert mod.main([str(tmp_path / "a"), str(tmp_path / "c"), "--name", "seta_pulloff", "--out", str(out)]) == 1
