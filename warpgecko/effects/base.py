@@ -52,15 +52,23 @@ class Stencil:
         self._no_aux = wp.zeros(1, dtype=wp.int32, device=model.device)
         self._ones = wp.ones(model.n_copies, dtype=model.dtype, device=model.device)
         self._no_hold = wp.zeros(model.n_copies, dtype=wp.int32, device=model.device)
+        self._live = None  # (aux, act, hold, the Live struct holding them)
 
     def live(self, state, control=None):
-        """The per-launch inputs from ``state`` and ``control`` (``kernels.stencils.live_type``)."""
-        lv = live_type(self.model.dtype)()
-        lv.aux = state.aux[self.aux] if self.aux is not None else self._no_aux
+        """The per-launch inputs from ``state`` and ``control`` (``kernels.stencils.live_type``).
+        The last struct is reused while it would hold the same three arrays (it keeps them, so an
+        array it names cannot be freed and another take its place)."""
+        aux = state.aux[self.aux] if self.aux is not None else self._no_aux
         act = control.activations.get(self.activation) if control is not None and self.activation else None
-        lv.act = self._ones if act is None else act
+        act = self._ones if act is None else act
         hold = control.hold if control is not None else None
-        lv.hold = self._no_hold if hold is None else hold
+        hold = self._no_hold if hold is None else hold
+        last = self._live
+        if last is not None and last[0] is aux and last[1] is act and last[2] is hold:
+            return last[3]
+        lv = live_type(self.model.dtype)()
+        lv.aux, lv.act, lv.hold = aux, act, hold
+        self._live = (aux, act, hold, lv)
         return lv
 
     def launch_forces(self, state, f, tau, control=None) -> None:
