@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import re
 
+import numpy as np
 import warp as wp
 
 
@@ -23,3 +24,17 @@ def resolve_device(device=None) -> str:
             raise ValueError(f"device {name!r} does not exist; this machine has {wp.get_cuda_device_count()} CUDA device(s)")
         return name
     raise ValueError(f"device must be 'cpu', 'cuda', 'cuda:N' or 'auto'; got {device!r}")
+
+
+
+def write_from_host(buf: wp.array, host) -> None:
+    """buf <- host (a numpy array with buf's number of scalars; rows of a vector array may come
+    flat), in place: on the CPU through a numpy view of buf's own memory (no staging array), on a
+    GPU by one host-to-device copy."""
+    if buf.device.is_cpu:
+        view = buf.numpy()
+        view[...] = np.asarray(host).reshape(view.shape)
+        return
+    scalar = getattr(buf.dtype, "_wp_scalar_type_", buf.dtype)
+    rows = np.asarray(host, dtype=wp.dtype_to_numpy(scalar)).reshape(buf.shape[0], -1)
+    buf.assign(rows if rows.shape[1] > 1 else rows[:, 0])

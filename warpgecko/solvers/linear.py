@@ -23,6 +23,7 @@ from scipy.sparse import csgraph
 import scipy.sparse.linalg as spla
 import warp as wp
 
+from ..device import write_from_host
 from ..kernels.tree_solve import tree_solve
 from .tangent import free_dofs, group_copy, tangent_pattern
 
@@ -164,7 +165,7 @@ class TreeSolver:
             raise RuntimeError("TreeSolver.substitute before factor")
         blocks, ok, sign = self._factored
         m = self.scene.model
-        self._rhs.assign(np.asarray(rhs, dtype=m.types.np).reshape(-1, 3))
+        write_from_host(self._rhs, rhs)
         self._x.zero_()
         _, forward, back, error = self._commands(blocks)
         for cmd in forward + back + [error]:

@@ -1,18 +1,19 @@
 """Newton's placement of a step on the device: a state moved by a (dx, dtheta) per copy.
 
-``Placement.of(scene).apply(st, x0, q0, dx, dth, a, moving)`` sets st to (x0, q0) moved by a
+``Placement(scene).apply(st, x0, q0, dx, dth, a, moving)`` sets st to (x0, q0) moved by a
 (dx, dtheta), ``a`` per copy, for the copies ``moving`` (the others keep (x0, q0) exactly):
 q <- exp(a dtheta) q0; positions x0 + a dx, or, on a tree held at one clamped node per component,
 rebuilt edge by edge from the clamp so that each edge's strain stays on its linear prediction for
 any a (``kernels.placement``; why: ``solvers.newton``, its position update). Host inputs (nm, rad)
-are written into device buffers (on the CPU through numpy views of them, no copy of the arrays'
-buffers) and every kernel launch is recorded once and replayed.
+are written into device buffers (``device.write_from_host``); every kernel launch is recorded once
+and replayed.
 """
 from __future__ import annotations
 
 import numpy as np
 import warp as wp
 
+from ..device import write_from_host
 from ..kernels.placement import placement
 from .linear import NotATree, node_forest, tree_chains
 
@@ -25,7 +26,6 @@ class Placement:
     def __init__(self, scene):
         m, h = scene.model, scene.model.host
         dev, t = m.device, m.types
-        self._cpu = wp.get_device(dev).is_cpu
         k = placement(m.dtype)
 
         def i32(a):
@@ -38,7 +38,6 @@ class Placement:
         self._moving = wp.zeros(m.n_copies, dtype=wp.int32, device=dev)
         self._d = wp.zeros(m.n_edges, dtype=t.vec3, device=dev)
         node_copy, frame_copy = i32(h["node_copy"]), i32(h["frame_copy"])
-        self._views = {}  # buffer -> writable numpy view (the CPU only)
 
         def rec(kernel, dim, inputs):
             return wp.launch(kernel, dim=dim, device=dev, inputs=inputs, record_cmd=True)
@@ -69,21 +68,12 @@ class Placement:
             cmds.append(rec(k.keep_held, m.n_nodes, [self._x0, self._moving, node_copy, self._x]))
         self._cmds = cmds
 
-    def _put(self, buf, host) -> None:
-        if self._cpu:
-            view = self._views.get(id(buf))
-            if view is None:
-                view = self._views[id(buf)] = buf.numpy()  # shares the buffer's memory on the CPU
-            view[...] = host
-        else:
-            buf.assign(host)
-
     def apply(self, st, x0, q0, dx, dth, a, moving) -> None:
         """st.x, st.q <- (x0, q0) (n_nodes x 3 nm, n_frames x 4) moved by a (dx, dth) (n_nodes x 3 nm,
         n_frames x 3 rad), ``a`` per copy, for the copies ``moving`` (a boolean mask)."""
         for buf, host in ((self._x0, x0), (self._q0, q0), (self._dx, dx), (self._dth, dth), (self._a, a),
                           (self._moving, np.asarray(moving, dtype=np.int32))):
-            self._put(buf, host)
+            write_from_host(buf, host)
         for cmd in self._cmds:
             cmd.launch()
         wp.copy(st.x, self._x)
@@ -92,8 +82,8 @@ class Placement:
     def rebuild(self, x: np.ndarray, d: np.ndarray) -> np.ndarray:
         """On a tree: x (n_nodes x 3, nm) with the non-root nodes rebuilt from the edge vectors d
         (n_edges x 3, nm), parents first; a new array."""
-        self._put(self._x, x)
-        self._put(self._d, d)
+        write_from_host(self._x, x)
+        write_from_host(self._d, d)
         for cmd in self._rebuild:
             cmd.launch()
         return self._x.numpy().copy()
