@@ -132,13 +132,17 @@ def dofs(scene, node_mass, frame_mass, mass_factor):
     return d
 
 
-def evaluate(scene, d, f, tau) -> tuple[np.ndarray, np.ndarray]:
+def evaluate(scene, d, f, tau, out=None) -> tuple[np.ndarray, np.ndarray]:
     """(max r_i, max e_i) per copy over the free DOFs of ``d`` for the forces f, tau (inf where a
-    force is not finite)."""
+    force is not finite). ``out``: two device arrays (n_copies) to reduce into (default: new ones)."""
     m = scene.model
     kern = relaxation(m.dtype)
-    force = wp.zeros(m.n_copies, dtype=m.dtype, device=m.device)
-    disp = wp.zeros(m.n_copies, dtype=m.dtype, device=m.device)
+    if out is None:
+        out = tuple(wp.zeros(m.n_copies, dtype=m.dtype, device=m.device) for _ in range(2))
+    else:
+        for a in out:
+            a.zero_()
+    force, disp = out
     wp.launch(kern.residual_measures, dim=m.n_nodes + m.n_frames, device=m.device, inputs=[d, f, tau, force, disp])
     return force.numpy().astype(np.float64), disp.numpy().astype(np.float64)
 
@@ -153,10 +157,11 @@ class Measure:
         self.node_k = wp.ones(m.n_nodes, dtype=m.dtype, device=m.device)
         self.frame_k = wp.ones(m.n_frames, dtype=m.dtype, device=m.device)
         self.dofs = dofs(scene, self.node_k, self.frame_k, wp.ones(m.n_copies, dtype=m.dtype, device=m.device))
+        self._out = tuple(wp.zeros(m.n_copies, dtype=m.dtype, device=m.device) for _ in range(2))
 
     def refresh(self, state, control=None) -> None:
         """k_i from the tangent at ``state`` under ``control`` (mass factor 1: safety 4 at dt = 1)."""
         gershgorin_masses(self.scene, state, self.node_k, self.frame_k, safety=4.0, control=control)
 
     def __call__(self, f, tau) -> tuple[np.ndarray, np.ndarray]:
-        return evaluate(self.scene, self.dofs, f, tau)
+        return evaluate(self.scene, self.dofs, f, tau, self._out)
