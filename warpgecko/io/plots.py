@@ -6,8 +6,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
+from mpl_toolkits.mplot3d.art3d import Line3DCollection  # noqa: E402
 import numpy as np  # noqa: E402
 
 #: the spatula's branches: (label, line style keywords). Branches retrace one another (the pull A-C
@@ -111,17 +113,24 @@ def _seta_lines(ax, seta, ss, state, x, scale, zoom=None, lw=0.7):
     """Draw the seta's branches (attached blue, released red), in 3D if ``ax`` is 3D; ``zoom``:
     only the branch parts inside the box ((lo, hi) per axis)."""
     rel = released_branches(seta, ss.tips.attached(state))
+    three_d = getattr(ax, "name", "") == "3d"
+    lines = {False: [], True: []}  # one collection per colour: a few artists, not one per branch
     for line, off in zip(branch_polylines(seta, x * scale), rel):
         if zoom is not None:
             inside = np.all((line >= zoom[0]) & (line <= zoom[1]), axis=1)
             if inside.sum() < 2:
                 continue
             line = line[inside]
-        color = "tab:red" if off else "tab:blue"
-        if getattr(ax, "name", "") == "3d":
-            ax.plot(line[:, 0], line[:, 1], line[:, 2], color=color, lw=lw)
+        lines[bool(off)].append(line if three_d else line[:, [0, 2]])
+    for off, color in ((False, "tab:blue"), (True, "tab:red")):
+        if not lines[off]:
+            continue
+        if three_d:
+            ax.add_collection3d(Line3DCollection(lines[off], colors=color, linewidths=lw))
         else:
-            ax.plot(line[:, 0], line[:, 2], color=color, lw=lw)
+            ax.add_collection(LineCollection(lines[off], colors=color, linewidths=lw))
+    if not three_d:
+        ax.autoscale_view()
 
 
 def seta_figure(result, ss, picks: dict, path, title: str = "", paper: dict | None = None) -> None:
