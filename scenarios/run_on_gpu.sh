@@ -9,7 +9,7 @@
 # agree:   CPU/GPU agreement (cantilever, tree, the fast spatula curve, the stiff seta at 2 elements
 #          per branch; CPU runs in the background), then the relaxation throughput with kernel times
 # core:    what one 10-minute call after the wheel answers: agreement and throughput with kernel times,
-#          the stiff seta (5 elements per branch) and the default spatula (Newton route) on the GPU
+#          the default spatula (Newton route) and the stiff seta (5 elements per branch) on the GPU
 # bench:   the full relaxation benchmark (336 and 2000 nodes, batch 1 and 1024, three methods)
 # spatula: the spatula curve on the GPU, relaxation alone and the Newton route, fast and default
 # seta:    the stiff and the soft seta on the GPU (tip law from docs/results/spatula_paper_300)
@@ -56,12 +56,12 @@ case $stage in
   mini)  # what a lease of a few minutes answers: the CPU/GPU agreement and the throughput
     part 170 bench_mini python3 scenarios/bench_relaxation.py --out "$keep/bench_mini" --device cuda \
       --nodes 336,2000 --methods viscous --compare-cpu --max-solve-s 5 --no-pyelastica ;;
-  core)
+  core)  # the spatula before the seta: Newton's device placement has not run on CUDA yet
     part 150 bench_agree python3 scenarios/bench_relaxation.py --out "$keep/bench_agree" --device cuda \
       --nodes 336,2000 --methods viscous --compare-cpu --max-solve-s 10 --no-pyelastica
-    part 190 seta_stiff_gpu python3 scenarios/seta_pulloff.py --out "$keep/seta_stiff_gpu" --spatula $spatula_law \
-      --device cuda --quiet
     part 190 spatula_default_gpu python3 scenarios/spatula_pulloff.py --out "$keep/spatula_default_gpu" \
+      --device cuda --quiet
+    part 190 seta_stiff_gpu python3 scenarios/seta_pulloff.py --out "$keep/seta_stiff_gpu" --spatula $spatula_law \
       --device cuda --quiet ;;
   bench)
     part 560 bench python3 scenarios/bench_relaxation.py --out "$keep/bench" --device cuda --max-solve-s 60 \
