@@ -6,9 +6,12 @@ so that dt * omega_max <= 2/sqrt(safety) and the central-difference step is stab
 
 One thread per node (threads < n_nodes) and per frame (the rest). Per-copy reductions
 (kinetic energy, residual, Rayleigh quotients, power) go to ring slots ``[4, n_copies]``:
-iteration ``slot`` writes slot, reads the two completed slots before it and clears the next, so a
-whole iteration is one launch and needs no host synchronization. Decisions that need a completed
-reduction (a kinetic-energy peak, the damping coefficient) lag by one iteration.
+iteration ``slot`` writes slot, reads the two completed slots before it and clears the next, so an
+iteration needs no host synchronization. Decisions that need a completed reduction (a
+kinetic-energy peak, the damping coefficient) lag by one iteration. What is the same for all DOFs of
+a copy is decided once per copy and iteration, before the step (``copy_start``, one thread per
+copy): whether the copy moves, stops or stays (``copy_status``) and the viscous step's damping
+factors; the stepping kernel's DOF threads read them.
 
 The stepping kernels (``kinetic_step``, ``viscous_step``, ``fire_reduce``) are launched tiled
 (``wp.launch_tiled``, ``block_dim`` threads per block, DOF ``tid = block * block_dim + lane``) and
@@ -90,6 +93,8 @@ def relaxation(dtype) -> SimpleNamespace:
         bad_any: wp.array(dtype=wp.int32)
         hold: wp.array(dtype=wp.int32)  # per copy: held by the host (converged, failed, not asked for)
         iters: wp.array(dtype=wp.int32)  # per copy: iterations it moved
+        status: wp.array(dtype=wp.int32)  # per copy: this iteration's copy_status (copy_start)
+        damp: wp.array(dtype=vec2)  # per copy: this iteration's viscous factors (copy_start)
 
     @wp.func
     def copy_status(s: Slots, slot: int, b: int):
@@ -105,9 +110,24 @@ def relaxation(dtype) -> SimpleNamespace:
         return 0
 
     @wp.func
-    def clear_next(d: Dofs, s: Slots, tid: int, slot: int):
-        """Per copy (thread tid < n_copies): clear the next slot, record whether the copy stops and
-        count the copies still moving; flag non-finite sums."""
+    def viscous_factors(s: Slots, b: int, prev: int, dt: dtype):
+        """Underwood's adaptive damping c = 2 omega_R dt from the Rayleigh quotient of the last step.
+
+        Returns the central-difference factors (2 - c)/(2 + c) and 2 dt/(2 + c)."""
+        den = s.aux1[prev, b]
+        c = dtype(0.0)
+        if den > dtype(0.0):
+            om2 = s.aux0[prev, b] / den
+            if om2 > dtype(0.0):
+                c = wp.min(dtype(2.0) * wp.sqrt(om2) * dt, dtype(1.9))
+        return vec2((dtype(2.0) - c) / (dtype(2.0) + c), dtype(2.0) * dt / (dtype(2.0) + c))
+
+    @kernel
+    def copy_start(d: Dofs, s: Slots, slot: int, dt: dtype, viscous: int):
+        """Per copy (one thread each), before iteration ``slot``'s step: clear the next slot, flag
+        non-finite sums, decide whether the copy moves (``status``, counting the copies still
+        moving) and, for the viscous step (``viscous`` != 0), its damping factors (``damp``)."""
+        tid = wp.tid()
         nxt = (slot + 1) % 4
         prev = (slot + 3) % 4
         if tid < d.n_copies:
@@ -125,11 +145,14 @@ def relaxation(dtype) -> SimpleNamespace:
                 s.bad[tid] = 1
                 s.bad_any[0] = 1
             status = copy_status(s, slot, tid)
+            s.status[tid] = status
             s.frozen[slot % 2, tid] = wp.where(status != 0, 1, 0)
             if status == 0:
                 s.valid[slot, tid] = 1
                 s.iters[tid] = s.iters[tid] + 1
                 wp.atomic_add(s.unconverged, slot, 1)
+                if viscous != 0:
+                    s.damp[tid] = viscous_factors(s, tid, prev, dt)
         if tid == 0:
             s.unconverged[nxt] = 0
 
@@ -238,10 +261,10 @@ def relaxation(dtype) -> SimpleNamespace:
             wp.atomic_max(disp, b, e)
 
     @wp.func
-    def step_back(s: Slots, slot: int, b: int, x: vec3, v: vec3, dt: dtype):
+    def step_back(s: Slots, b: int, x: vec3, v: vec3, dt: dtype):
         """(copy status, position) of a node of copy b moving at v: the position taken back by the
         last step where the copy stops now (status 2), else x."""
-        status = copy_status(s, slot, b)
+        status = s.status[b]
         if status == 2:
             return status, x - v * dt
         return status, x
@@ -272,7 +295,6 @@ def relaxation(dtype) -> SimpleNamespace:
         thread reaches the block reduction (no early return)."""
         block, lane = wp.tid()
         tid = block * wp.block_dim() + lane
-        clear_next(d, s, tid, slot)
         mine = int(-1)  # the copy this DOF's measures and kinetic energy go to
         r = dtype(0.0)
         e = dtype(0.0)
@@ -283,7 +305,7 @@ def relaxation(dtype) -> SimpleNamespace:
             f[i] = f_const[i]
             if d.node_free[i] != 0:
                 b = d.node_copy[i]
-                status, xb = step_back(s, slot, b, x[i], v[i], dt)
+                status, xb = step_back(s, b, x[i], v[i], dt)
                 if status != 0:
                     x[i] = xb
                     v[i] = vec3()
@@ -301,7 +323,7 @@ def relaxation(dtype) -> SimpleNamespace:
             tau[k] = tau_const[k]
             if d.frame_free[k] != 0:
                 b = d.frame_copy[k]
-                status = copy_status(s, slot, b)
+                status = s.status[b]
                 if status != 0:
                     if status == 2:
                         q[k] = spin(q[k], w[k], -dt)
@@ -317,26 +339,13 @@ def relaxation(dtype) -> SimpleNamespace:
         reduce_to_slots(d, s, slot, block, lane, mine, r, e, vec4(ke, dtype(0.0), dtype(0.0), dtype(0.0)))
 
     @wp.func
-    def viscous_factors(s: Slots, b: int, prev: int, dt: dtype):
-        """Underwood's adaptive damping c = 2 omega_R dt from the Rayleigh quotient of the last step.
-
-        Returns the central-difference factors (2 - c)/(2 + c) and 2 dt/(2 + c)."""
-        den = s.aux1[prev, b]
-        c = dtype(0.0)
-        if den > dtype(0.0):
-            om2 = s.aux0[prev, b] / den
-            if om2 > dtype(0.0):
-                c = wp.min(dtype(2.0) * wp.sqrt(om2) * dt, dtype(1.9))
-        return (dtype(2.0) - c) / (dtype(2.0) + c), dtype(2.0) * dt / (dtype(2.0) + c)
-
-    @wp.func
-    def viscous_velocity(s: Slots, b: int, prev: int, v: vec3, g: vec3, g_prev: vec3, m: dtype, dt: dtype):
+    def viscous_velocity(s: Slots, b: int, v: vec3, g: vec3, g_prev: vec3, m: dtype, dt: dtype):
         """(velocity after the step, the DOF's terms of the Rayleigh quotient: -v.(g - g_prev)/dt and
         m v.v) of a DOF of copy b with mass m, force g (g_prev: the step before) and velocity v."""
         num = -wp.dot(v, g - g_prev) / dt
         den = m * wp.dot(v, v)
-        a, c = viscous_factors(s, b, prev, dt)
-        return v * a + g * (c / m), num, den
+        ac = s.damp[b]
+        return v * ac[0] + g * (ac[1] / m), num, den
 
     @kernel
     def viscous_step(d: Dofs, s: Slots, slot: int, dt: dtype,
@@ -350,8 +359,6 @@ def relaxation(dtype) -> SimpleNamespace:
         reaches the block reduction (no early return)."""
         block, lane = wp.tid()
         tid = block * wp.block_dim() + lane
-        clear_next(d, s, tid, slot)
-        prev = (slot + 3) % 4
         mine = int(-1)  # the copy this DOF's measures and Rayleigh sums go to
         r = dtype(0.0)
         e = dtype(0.0)
@@ -363,14 +370,14 @@ def relaxation(dtype) -> SimpleNamespace:
             f[i] = f_const[i]
             if d.node_free[i] != 0:
                 b = d.node_copy[i]
-                status, xb = step_back(s, slot, b, x[i], v[i], dt)
+                status, xb = step_back(s, b, x[i], v[i], dt)
                 if status != 0:
                     x[i] = xb
                     v[i] = vec3()
                 else:
                     mine = b
                     r, e = dof_measures(d, i, g)
-                    vi, num, den = viscous_velocity(s, b, prev, v[i], g, f_prev[i], d.node_mass[i], dt)
+                    vi, num, den = viscous_velocity(s, b, v[i], g, f_prev[i], d.node_mass[i], dt)
                     f_prev[i] = g
                     x[i] = x[i] + vi * dt
                     v[i] = vi
@@ -380,7 +387,7 @@ def relaxation(dtype) -> SimpleNamespace:
             tau[k] = tau_const[k]
             if d.frame_free[k] != 0:
                 b = d.frame_copy[k]
-                status = copy_status(s, slot, b)
+                status = s.status[b]
                 if status != 0:
                     if status == 2:
                         q[k] = spin(q[k], w[k], -dt)
@@ -388,7 +395,7 @@ def relaxation(dtype) -> SimpleNamespace:
                 else:
                     mine = b
                     r, e = dof_measures(d, tid, g)
-                    wk, num, den = viscous_velocity(s, b, prev, w[k], g, tau_prev[k], d.frame_mass[k], dt)
+                    wk, num, den = viscous_velocity(s, b, w[k], g, tau_prev[k], d.frame_mass[k], dt)
                     tau_prev[k] = g
                     q[k] = spin(q[k], wk, dt)
                     w[k] = wk
@@ -416,13 +423,12 @@ def relaxation(dtype) -> SimpleNamespace:
         """Per copy: P = F.v, |F|^2/m, m|v|^2 (mass-weighted norms) and the residual. Launched tiled."""
         block, lane = wp.tid()
         tid = block * wp.block_dim() + lane
-        clear_next(d, s, tid, slot)
         mine = int(-1)
         r = dtype(0.0)
         e = dtype(0.0)
         sums = vec4()
         if tid < d.n_nodes:
-            if d.node_free[tid] != 0 and copy_status(s, slot, d.node_copy[tid]) == 0:
+            if d.node_free[tid] != 0 and s.status[d.node_copy[tid]] == 0:
                 mine = d.node_copy[tid]
                 g = f[tid]
                 r, e = dof_measures(d, tid, g)
@@ -430,7 +436,7 @@ def relaxation(dtype) -> SimpleNamespace:
                 sums = vec4(dtype(0.0), wp.dot(g, v[tid]), wp.dot(g, g) / m, m * wp.dot(v[tid], v[tid]))
         elif tid < d.n_nodes + d.frame_copy.shape[0]:
             k = tid - d.n_nodes
-            if d.frame_free[k] != 0 and copy_status(s, slot, d.frame_copy[k]) == 0:
+            if d.frame_free[k] != 0 and s.status[d.frame_copy[k]] == 0:
                 mine = d.frame_copy[k]
                 g = tau[k]
                 r, e = dof_measures(d, tid, g)
@@ -543,6 +549,6 @@ def relaxation(dtype) -> SimpleNamespace:
             frame_mass[k] = wp.max(factor * wp.max(r[0], wp.max(r[1], r[2])), floor_frame)
 
     return SimpleNamespace(Dofs=Dofs, Slots=Slots, Fire=Fire, vec2=vec2, residual_measures=residual_measures,
-                           kinetic_step=kinetic_step,
+                           copy_start=copy_start, kinetic_step=kinetic_step,
                            viscous_step=viscous_step, fire_reduce=fire_reduce, fire_control=fire_control,
                            fire_update=fire_update, control=control, masses_from_rows=masses_from_rows)

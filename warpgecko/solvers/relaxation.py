@@ -133,6 +133,8 @@ class Relaxation:
         s.bad_any = wp.zeros(1, dtype=wp.int32, device=dev)
         s.hold = wp.zeros(B, dtype=wp.int32, device=dev)
         s.iters = wp.zeros(B, dtype=wp.int32, device=dev)
+        s.status = wp.zeros(B, dtype=wp.int32, device=dev)
+        s.damp = wp.zeros(B, dtype=K.vec2, device=dev)
         self.slots = s
         self.ctl.hold = s.hold  # held copies' forces are skipped in the loop (zero outside it)
         fs = K.Fire()
@@ -157,6 +159,8 @@ class Relaxation:
         one = m.dtype(1.0)
         bd = self.block_dim
         tiled = dict(dim=[-(-n // bd)], block_dim=bd, device=dev)  # the reductions go per block (module docstring)
+        wp.launch(K.copy_start, dim=m.n_copies, device=dev,
+                  inputs=[self.dofs, self.slots, slot, one, int(self.method == "viscous")])
         if self.method == "kinetic":
             wp.launch_tiled(K.kinetic_step, **tiled, inputs=[self.dofs, self.slots, slot, one, st.x, st.v, self.f,
                                                              self.f_const, st.q, st.w, self.tau, self.tau_const])
