@@ -19,8 +19,8 @@ reduce their per-copy contributions inside each block first (``reduce_to_slots``
 atomic per quantity goes to the first and one to the last copy the block spans, and only copies
 lying wholly inside one block (smaller than a block) take per-DOF atomics. Per-DOF atomics onto
 one per-copy address serialize on a GPU (a float64 ``atomic_max`` is a compare-and-swap loop,
-``atomic_add`` native but same-address); the block reduction removes that contention and keeps
-one launch per iteration. Every thread of a block reaches the reduction (no early return). A
+``atomic_add`` native but same-address); the block reduction removes that contention without a
+launch of its own. Every thread of a block reaches the reduction (no early return). A
 block of one thread (the CPU) adds its DOF's values directly, in DOF order as before.
 
 Convergence measures (``dof_measures``, the one definition the in-loop check, the host check on
