@@ -35,6 +35,12 @@ def write_from_host(buf: wp.array, host) -> None:
         view = buf.numpy()
         view[...] = np.asarray(host).reshape(view.shape)
         return
+    buf.assign(host_rows(buf, host))
+
+
+def host_rows(buf: wp.array, host) -> np.ndarray:
+    """``host`` as the numpy array that ``buf.assign`` copies to a GPU: buf's scalar type, one row
+    of the element's scalars per element (a flat array for a scalar ``buf``)."""
     scalar = getattr(buf.dtype, "_wp_scalar_type_", buf.dtype)
     rows = np.asarray(host, dtype=wp.dtype_to_numpy(scalar)).reshape(buf.shape[0], -1)
-    buf.assign(rows if rows.shape[1] > 1 else rows[:, 0])
+    return rows if rows.shape[1] > 1 else rows[:, 0]
