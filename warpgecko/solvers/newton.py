@@ -19,10 +19,10 @@ than L_s (a trust region for nearly singular tangents).
 
 Position update (``solvers.placement``, on the device): the linearized step moves nodes along the
 tangent of a rotation, so a full step that turns an edge by theta stretches it by theta^2/2 -- in a
-nearly inextensible rod a force far above the load, which no line search on the residual, the energy or the simplified
-correction accepts (the old residual line search stalled). On a tree held at one clamped node per
-component the positions are rebuilt edge by edge from the clamp so that each edge's strain stays on
-its linear prediction; other networks update additively.
+nearly inextensible rod a force far above the load, which no line search on the residual, the
+energy or the simplified correction accepts (the old residual line search stalled). On a tree held
+at one clamped node per component the positions are rebuilt edge by edge from the clamp so that
+each edge's strain stays on its linear prediction; other networks update additively.
 
 Pre-smoothing (``presmooth`` sweeps; 0, the default: none): before the first iteration, the nodes whose force
 is above ``SMOOTH_FRACTION`` of their copy's largest nodal force are moved alone, x_i += K_ii^-1 f_i
