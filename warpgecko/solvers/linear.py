@@ -25,6 +25,7 @@ import warp as wp
 
 from ..device import write_from_host
 from ..kernels.tree_solve import tree_solve
+from .per_copy import PerCopy
 from .tangent import free_dofs, group_copy, tangent_pattern
 
 #: accepted componentwise backward error of a tree solve (measured on the tests' tangents: tree
@@ -195,6 +196,7 @@ class LinearSolver:
         m = scene.model
         self.free, self.free_copy = free_dofs(scene)  # the free DOFs and the copy of each
         self._copy_free = [np.flatnonzero(self.free_copy == c) for c in range(m.n_copies)]
+        self._per_free = PerCopy(self.free_copy, m.n_copies)
         try:
             self.tree = TreeSolver(scene)
         except NotATree:
@@ -210,8 +212,7 @@ class LinearSolver:
 
     def _finite(self, dq) -> np.ndarray:
         """Per copy: every entry of its part of dq is finite."""
-        bad = np.bincount(self.free_copy, weights=~np.isfinite(dq), minlength=len(self._copy_free))
-        return bad == 0
+        return self._per_free.all_finite(dq)
 
     def _copy_lu(self, K, copies):
         """SuperLU factorizations of the blocks of ``copies`` (None where singular)."""

@@ -55,6 +55,7 @@ from .. import so3
 from ..validation import choice, positive_int
 from . import convergence
 from .linear import LinearSolver
+from .per_copy import PerCopy
 from .placement import Placement
 from ..state import State
 from .result import NOT_ASKED, SolveResult, copy_mask, joined_reasons
@@ -100,7 +101,11 @@ class Newton:
         # DOF -> length measure (nm per nm, or per rad: the frame length) / L_s, and DOF -> copy
         w = np.concatenate([np.ones(3 * m.n_nodes), np.repeat(m.host["frame_length"], 3)]) / scene.length_scale
         self._w = w[self.free]
+        self._per_free = PerCopy(self._copy, m.n_copies)  # reductions over each copy's free DOFs
         self._dof_copy = dof_copy(m)  # every DOF's copy
+        self._per_dof = PerCopy(self._dof_copy, m.n_copies)  # reductions over each copy's DOFs
+        self._per_node = PerCopy(m.host["node_copy"], m.n_copies)
+        self._per_frame = PerCopy(m.host["frame_copy"], m.n_copies)
         self._count = np.bincount(self._copy, minlength=m.n_copies)
         self._measure = convergence.Measure(scene)
         self._placement = Placement(scene)
@@ -108,6 +113,7 @@ class Newton:
         groups = np.arange(m.n_nodes + m.n_frames)
         self._diag = tangent_pattern(scene).slots_of(groups, groups)  # each DOF group's diagonal block (-1: none)
         self._free_nodes = np.flatnonzero(scene.node_free)
+        self._per_free_node = PerCopy(m.host["node_copy"][self._free_nodes], m.n_copies)
 
     # ------------------------------------------------------------------ pieces (per copy)
     def _forces(self, state, control):
@@ -117,19 +123,15 @@ class Newton:
 
     def _finite(self, g) -> np.ndarray:
         """Per copy: every entry of its part of the full DOF vector g is finite."""
-        return np.bincount(self._dof_copy, weights=~np.isfinite(g), minlength=self.scene.model.n_copies) == 0
+        return self._per_dof.all_finite(g)
 
     def _norm(self, dq) -> np.ndarray:
         """Per copy the root-mean-square of its scaled correction (positions / L_s, rotations x l / L_s)."""
-        B = self.scene.model.n_copies
-        sq = np.bincount(self._copy, weights=(self._w * dq) ** 2, minlength=B)
-        return np.sqrt(sq / np.maximum(self._count, 1))
+        return np.sqrt(self._per_free.sum((self._w * dq) ** 2) / np.maximum(self._count, 1))
 
     def _error(self, dq) -> np.ndarray:
         """Per copy the largest scaled |dq_i| (the correction's error estimate, relative to L_s)."""
-        out = np.zeros(self.scene.model.n_copies)
-        np.maximum.at(out, self._copy, np.abs(self._w * dq))
-        return out
+        return self._per_free.max(np.abs(self._w * dq))
 
     def _step_cap(self, dq) -> np.ndarray:
         """Per copy the largest a with |a dtheta| <= MAX_ROTATION (rad) and |a dx| <= L_s at every
@@ -138,9 +140,8 @@ class Newton:
         full = np.zeros(m.n_dofs)
         full[self.free] = dq
         dx, dth = self._split(full)
-        big = np.zeros(m.n_copies)
-        np.maximum.at(big, m.host["frame_copy"], np.linalg.norm(dth, axis=1) / MAX_ROTATION)
-        np.maximum.at(big, m.host["node_copy"], np.linalg.norm(dx, axis=1) / self.scene.length_scale)
+        big = np.maximum(self._per_frame.max(np.linalg.norm(dth, axis=1) / MAX_ROTATION),
+                         self._per_node.max(np.linalg.norm(dx, axis=1) / self.scene.length_scale))
         return np.where(big > 0, np.minimum(1.0, 1.0 / np.where(big > 0, big, 1.0)), 1.0)
 
     def _move(self, st, x0, q0, dq_free, a, moving):
@@ -190,8 +191,7 @@ class Newton:
         for _ in range(self.presmooth):
             f = g[: 3 * m.n_nodes].reshape(-1, 3)[nodes]
             fn = np.where(ok & moving[copy], np.linalg.norm(f, axis=1), 0.0)
-            top = np.zeros(m.n_copies)
-            np.maximum.at(top, copy, fn)
+            top = self._per_free_node.max(fn)
             sel = (fn > SMOOTH_FRACTION * top[copy]) & (fn > 0)
             if not sel.any():
                 break
@@ -284,8 +284,7 @@ class Newton:
         x_new, q_new = st.positions(), st.rotations()
         dc = np.concatenate([(x_new - x_old).ravel(),
                              so3.rotvec_from_quat(so3.quat_mul(q_new, so3.quat_conj(q_old))).ravel()])
-        moved = np.zeros(B, dtype=bool)
-        np.logical_or.at(moved, self._dof_copy, np.abs(dc) > 0.0)
+        moved = self._per_dof.any(np.abs(dc) > 0.0)
         pred = todo & moved
         if pred.any():
             _, res_plain = self._forces(st, control)  # the clamped DOFs moved alone
