@@ -1,5 +1,4 @@
-"""Host data into device buffers (``device.write_from_host``, ``device.host_rows``) and the host's
-per-copy reductions (``solvers.per_copy``).
+"""Host data into device buffers (``device.write_from_host``, ``device.host_rows``).
 
 On the CPU ``write_from_host`` writes through a numpy view; on a GPU it hands ``host_rows`` to
 ``wp.array.assign``. The GPU branch's reshaping is checked here on the CPU: ``assign`` of
@@ -44,31 +43,3 @@ def test_host_rows_refuses_data_of_another_size():
     with pytest.raises(ValueError):
         host_rows(buf, np.zeros(3 * N + 1))
 
-
-def test_per_copy_reductions_equal_the_unbuffered_ufuncs():
-    """``solvers.per_copy.PerCopy`` (segment reductions of a copy-sorted view) against np.maximum.at,
-    np.bincount and np.logical_*.at on unsorted copies, one copy without entries, NaN and inf."""
-    from warpgecko.solvers.per_copy import PerCopy
-
-    rng = np.random.default_rng(5)
-    B, n = 5, 400
-    copy = rng.choice([0, 1, 3, 4], size=n)  # copy 2 has no entries
-    v = rng.lognormal(size=n)
-    v[17], v[230] = np.nan, np.inf
-    pc = PerCopy(copy, B)
-    ref_max = np.zeros(B)
-    with np.errstate(invalid="ignore"):
-        np.maximum.at(ref_max, copy, v)
-    np.testing.assert_array_equal(pc.max(v), ref_max)
-    finite = np.isfinite(v)
-    np.testing.assert_array_equal(pc.sum(np.where(finite, v, 0.0)),
-                                  np.bincount(copy, weights=np.where(finite, v, 0.0), minlength=B))
-    ref_all = np.ones(B, dtype=bool)
-    np.logical_and.at(ref_all, copy, finite)
-    np.testing.assert_array_equal(pc.all_finite(v), ref_all)
-    big = v > 3.0
-    ref_any = np.zeros(B, dtype=bool)
-    np.logical_or.at(ref_any, copy, big)
-    np.testing.assert_array_equal(pc.any(big), ref_any)
-    with pytest.raises(ValueError, match="400 entries"):
-        pc.max(v[:-1])

@@ -17,6 +17,7 @@ import warp as wp
 from .effects.base import Effect
 from .effects.clamp import Clamp
 from .model import Model
+from .per_copy import PerCopy
 from .validation import positive
 
 
@@ -144,9 +145,7 @@ class Scene:
         return self._measure(f, tau)[0]
 
     def _per_copy_max(self, item: str, values) -> np.ndarray:
-        out = np.zeros(self.model.n_copies)
-        np.maximum.at(out, self.model.host[f"{item}_copy"], values)
-        return out
+        return PerCopy(self.model.host[f"{item}_copy"], self.model.n_copies).max(values)
 
     def _position_bounds(self) -> np.ndarray:
         """Per copy the |x| (nm) up to which round-off is estimated: its reference geometry or L_s."""

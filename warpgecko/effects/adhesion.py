@@ -13,6 +13,7 @@ import numpy as np
 import warp as wp
 
 from ..kernels.adhesion import adhesion
+from ..per_copy import PerCopy
 from ..validation import choice, positive
 from .base import Effect, Stencil
 
@@ -112,8 +113,7 @@ class PadAdhesion(Effect):
 
         area = np.sum(self.params.omega.numpy(), axis=1)
         copy = self.params.copy.numpy()
-        out = np.zeros(self.model.n_copies)
-        np.maximum.at(out, copy, max_attraction(self.A_H, self.r0)[0][copy] * area)
+        out = PerCopy(copy, self.model.n_copies).max(max_attraction(self.A_H, self.r0)[0][copy] * area)
         return 1e4 * float(np.finfo(self.model.types.np).eps) * out
 
     def energy(self, state, control):

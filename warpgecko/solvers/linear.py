@@ -25,7 +25,7 @@ import warp as wp
 
 from ..device import write_from_host
 from ..kernels.tree_solve import tree_solve
-from .per_copy import PerCopy
+from ..per_copy import PerCopy
 from .tangent import free_dofs, group_copy, tangent_pattern
 
 #: accepted componentwise backward error of a tree solve (measured on the tests' tangents: tree

@@ -52,10 +52,10 @@ import numpy as np
 import warp as wp
 
 from .. import so3
+from ..per_copy import PerCopy
 from ..validation import choice, positive_int
 from . import convergence
 from .linear import LinearSolver
-from .per_copy import PerCopy
 from .placement import Placement
 from ..state import State
 from .result import NOT_ASKED, SolveResult, copy_mask, joined_reasons

@@ -5,7 +5,7 @@ as in a single copy) and reduces each copy's segment with ``reduceat`` (maxima, 
 10x faster than ``np.maximum.at`` or a ``np.bincount`` of booleans over the same entries, which
 Newton runs several times per iteration. Sums stay ``np.bincount``'s, in entry order (a
 ``reduceat`` sum is pairwise: its last bits differ, and with them Newton's line-search decisions
-at round-off). A copy without entries gets the reduction's empty value (0 for ``max``, the maxima
+at round-off). The scene's per-copy round-off bounds use the same maxima. A copy without entries gets the reduction's empty value (0 for ``max``, the maxima
 being of non-negative measures; 0 for ``sum``; True for ``all_finite``, False for ``any``).
 """
 from __future__ import annotations
