@@ -5,7 +5,8 @@ For each B in --sizes, ``spatula_batch.run_batch`` runs B variants of the paper'
 E drawn lognormally with a 5 % coefficient of variation, --seed) on the --accuracy preset with the
 given overrides; the wall time of the batch divided by B is the per-variant time (goal on the CPU:
 at B = 64 at most half of the B = 1 time). Also reported: how many copies failed, and the batch's
-P_max range. Writes DIR/bench_spatula_batch.json and prints a table.
+P_max range. Writes DIR/bench_spatula_batch.json after every size (``complete`` false until the
+last: an interrupted run keeps the sizes it finished) and prints a table.
 
     python scenarios/bench_spatula_batch.py --out out/bench_batch --sizes 1,4,16,64
 """
@@ -61,7 +62,18 @@ def main(argv=None) -> int:
     run_batch(variants(1, args.cv, args.seed), args.accuracy, device=device, progress=False,
               **dict(over, n_pad=over.get("n_pad", 20), n_shaft=over.get("n_shaft", 4), du=50.0))  # compile
     rows = []
-    for B in args.sizes:
+
+    def write(complete: bool) -> None:
+        """The rows so far (each finished size is kept should a later one be interrupted or fail)."""
+        base = rows[0]["per_variant_s"]
+        for r in rows:
+            r["per_variant_over_first"] = r["per_variant_s"] / base
+        with staged_output(args.out, "scenarios/bench_spatula_batch.py") as tmp:
+            write_json(tmp / "bench_spatula_batch.json",
+                       {"rows": rows, "complete": complete, "sizes_asked": args.sizes, "accuracy": args.accuracy,
+                        "overrides": over, "cv": args.cv, "seed": args.seed, "environment": environment(str(device))})
+
+    for i, B in enumerate(args.sizes):
         ps = variants(B, args.cv, args.seed)
         t0 = time.perf_counter()
         out = run_batch(ps, args.accuracy, device=device, progress=not args.quiet, **over)
@@ -73,13 +85,7 @@ def main(argv=None) -> int:
                      "P_max_nN_min": min(P, default=None), "P_max_nN_max": max(P, default=None)})
         print(f"B={B:4d}: {wall:8.1f} s, {wall / B:7.2f} s per variant, {B - len(ok)} failed"
               + (f", P_max {min(P):.4f} .. {max(P):.4f} nN" if P else ""), flush=True)
-    base = rows[0]["per_variant_s"]
-    for r in rows:
-        r["per_variant_over_first"] = r["per_variant_s"] / base
-    with staged_output(args.out, "scenarios/bench_spatula_batch.py") as tmp:
-        write_json(tmp / "bench_spatula_batch.json",
-                   {"rows": rows, "accuracy": args.accuracy, "overrides": over, "cv": args.cv, "seed": args.seed,
-                    "environment": environment(str(device))})
+        write(complete=i == len(args.sizes) - 1)
     return 0
 
 

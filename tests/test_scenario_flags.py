@@ -199,7 +199,7 @@ def test_an_interrupted_run_says_so_in_one_line_and_leaves_nothing(sig, rc, tmp_
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == rc, err
-    assert err.strip().splitlines()[-1] == "interrupted; nothing written" and "Traceback" not in err, err
+    assert err.strip().splitlines()[-1] == "interrupted; unfinished results not written" and "Traceback" not in err, err
     assert not (tmp_path / "a").exists()
     # without --verbose: no Warp banner, CUDA-driver warning or module-load lines
     assert "initialized" not in err and "CUDA" not in err and "Module " not in err, err
@@ -223,3 +223,28 @@ def test_compare_runs_names_the_columns_only_one_run_holds(tmp_path):
     assert result["csv_columns_in_one_run_only"] == ["negative_eigenvalues"]
     assert set(result["csv_columns_rel"]) == {"u_um", "P_uN", "n_attached"}
     assert mod.main([str(tmp_path / "a"), str(tmp_path / "c"), "--name", "seta_pulloff", "--out", str(out)]) == 1
+
+
+def test_an_interrupted_batch_benchmark_keeps_the_sizes_it_finished(tmp_path, monkeypatch, capsys):
+    """bench_spatula_batch.py writes after every size: Ctrl-C during the second size leaves the first
+    one's row, marked incomplete (the batch itself is replaced by a stand-in: this is the script's
+    bookkeeping, not the solver)."""
+    import warpgecko.gecko.spatula_batch as spatula_batch
+    from warpgecko.io.cli import run
+
+    calls = []
+
+    def stand_in(params, accuracy, **kw):
+        calls.append(len(params))
+        if len(calls) == 3:  # the compile run, B = 1, then B = 2 is interrupted
+            raise KeyboardInterrupt
+        return [{"status": "ok", "P_max_nN": 8.0 + i, "reason": ""} for i in range(len(params))]
+
+    monkeypatch.setattr(spatula_batch, "run_batch", stand_in)
+    out = tmp_path / "b"
+    rc = run(script("bench_spatula_batch.py").main, ["--out", str(out), "--sizes", "1,2", "--device", "cpu", "--quiet"])
+    assert rc == 130 and calls == [1, 1, 2]
+    assert capsys.readouterr().err.strip().splitlines()[-1] == "interrupted; unfinished results not written"
+    got = json.loads((out / "bench_spatula_batch.json").read_text())
+    assert not got["complete"] and got["sizes_asked"] == [1, 2]
+    assert [r["B"] for r in got["rows"]] == [1] and got["rows"][0]["P_max_nN_max"] == 8.0
