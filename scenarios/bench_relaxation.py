@@ -7,7 +7,9 @@ dead tip load (P L^2/EI = 5), batch 1 and batch B (default 1024 on a GPU, 16 on 
 * throughput: node-iterations per second and microseconds per iteration of the captured loop;
 * time to equilibrium: wall time and iterations of a solve from the straight state to the
   residual tolerance (1e-8 of the tip load), per relaxation variant (kinetic, viscous, FIRE);
-* on the CPU: our Newton solver on the same problem, and PyElastica's CosseratRod stepping the
+* on the CPU: our Newton solver on the same problem, from the straight rod to the full load in one
+  step (as the relaxation; ``protocol.follow`` halves it should it fail) and in five load steps
+  (the earlier rows of docs/benchmarks.md), and PyElastica's CosseratRod stepping the
   same rod (ns per element-step, and damped time to Newton's tip within 1e-4 of L), if pyelastica
   is installed (extra 'bench');
 * with --compare-cpu on a GPU: the CPU and GPU equilibria (cantilever and a branched tree).
@@ -113,13 +115,15 @@ def solve_time(c, method, tol, max_iter):
     return time.perf_counter() - t0, r
 
 
-def newton_reference(n_nodes):
+def newton_reference(n_nodes, load_factors):
+    """Our Newton solver from the straight rod through ``load_factors`` (``protocol.follow``, which
+    halves a step that fails): (wall s, Newton iterations, equilibrium positions)."""
     from warpgecko import Newton
     from warpgecko.protocol import follow
 
     c = cantilever_scene(n_nodes, 1, "cpu")
     t0 = time.perf_counter()
-    steps = follow(Newton(c.scene), c.scene.state(), c.scene.control(), np.linspace(0.2, 1.0, 5))
+    steps = follow(Newton(c.scene), c.scene.state(), c.scene.control(), load_factors)
     wall = time.perf_counter() - t0
     return wall, sum(s.result.iterations for s in steps), steps[-1].state.positions()
 
@@ -146,13 +150,20 @@ def main(argv=None) -> int:
     if gpu and args.compare_cpu:  # first: the check that matters most on a machine held for minutes
         compare = compare_cpu_gpu(device)
         print("cpu vs gpu:", compare, flush=True)
+    newton_reference(16, [1.0])  # loads Newton's kernels outside the timing, as the relaxation's below
     for n in nodes:
-        wall, its, x = newton_reference(n)
-        ref[n] = x
-        rows.append({"what": "newton", "device": "cpu", "nodes": n, "batch": 1, "method": "newton",
-                     "wall_s": wall, "iterations": its, "us_per_iter": None, "node_it_per_s": None, "converged": True,
-                     "tip_error_rel": 0.0})
-        print(f"newton   cpu  n={n:5d}: {wall:8.3f} s, {its} Newton iterations (5 load steps)", flush=True)
+        # the time to equilibrium from the straight rod, as the relaxation's below (the full load at
+        # once), and the five load steps of the earlier rows of docs/benchmarks.md
+        for what, factors in (("newton", [1.0]), ("newton-5-steps", np.linspace(0.2, 1.0, 5))):
+            wall, its, x = newton_reference(n, factors)
+            if what == "newton":
+                ref[n] = x
+            rows.append({"what": what, "device": "cpu", "nodes": n, "batch": 1, "method": "newton",
+                         "wall_s": wall, "iterations": its, "us_per_iter": None, "node_it_per_s": None,
+                         "converged": True, "tip_error_rel": float(np.abs(x - ref[n]).max() / L)})
+            print(f"{what:15s} cpu  n={n:5d}: {wall:8.3f} s, {its} Newton iterations "
+                  f"({len(factors)} load step{'s' if len(factors) > 1 else ''}), |x - x_newton|/L = "
+                  f"{rows[-1]['tip_error_rel']:.1e}", flush=True)
     b1_its = {}
     for n in nodes:
         for B in (1, big):
