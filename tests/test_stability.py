@@ -44,8 +44,8 @@ def test_the_tree_elimination_counts_the_same_negative_eigenvalues(strip_column)
     """``TreeSolver.inertia``: the pivot blocks' counts summed (Haynsworth), equal to SuperLU's."""
     c, newton, straight = strip_column
     ctl = c.scene.control()
-    newton._factor(stiffness(c.scene, straight, True, ctl))(np.zeros(len(newton.free)))
-    assert newton._linear.tree.inertia.tolist() == negative_eigenvalues(c.scene, straight, ctl).tolist() == [1]
+    newton.factor(stiffness(c.scene, straight, True, ctl))(np.zeros(len(newton.free)))
+    assert newton.linear.tree.inertia.tolist() == negative_eigenvalues(c.scene, straight, ctl).tolist() == [1]
 
 
 def test_the_implicit_flow_leaves_a_saddle(strip_column):

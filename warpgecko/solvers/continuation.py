@@ -128,7 +128,7 @@ class Continuation:
         nt = self.newton
         self.free = nt.free
         self.n = len(self.free)
-        self.S = nt._w * scene.length_scale  # nm per DOF unit: 1 on positions, the frame's length on rotations
+        self.S = nt.dof_weights * scene.length_scale  # nm per DOF unit: 1 on positions, the frame's length on rotations
         self.tol = nt.tolerances
         self._dc = self._explicit = self._ff = None
 
@@ -166,7 +166,7 @@ class Continuation:
         self._set(state, control, u)
 
     def _g(self, state, control) -> np.ndarray:
-        return self.newton._forces(state, control)[0]
+        return self.newton.forces(state, control)[0]
 
     def _jacobian(self, state, control):
         """K_ff (CSC) and g_u at ``state`` (its clamps at u under ``control``)."""
@@ -211,7 +211,7 @@ class Continuation:
         are short, so the additive update does not stretch the rods) and u + du (the clamps with it)."""
         full = np.zeros(self.scene.model.n_dofs)
         full[self.free] = dq_free
-        dx, dth = self.newton._split(full)
+        dx, dth = self.newton.split(full)
         st.x.assign(st.positions() + dx)
         st.q.assign(so3.quat_mul(so3.quat_from_rotvec(dth), st.rotations()))
         self._set(st, control, u + du)
@@ -285,20 +285,20 @@ class Continuation:
                 return None
             N0 = self._dot((t_z, t_u), (self._offset(st, base.state), u - base.u))
             d = lu.solve(np.concatenate([g[self.free], [ds - N0]]))
-            if not np.all(np.isfinite(d)) or nt._step_cap(d[:-1]) < 1.0:
+            if not np.all(np.isfinite(d)) or nt.step_cap(d[:-1]) < 1.0:
                 return None
-            small = np.all(nt._error(d[:-1]) <= self.tol.displacement) and \
+            small = np.all(nt.correction_error(d[:-1]) <= self.tol.displacement) and \
                 abs(d[-1]) <= self.tol.displacement * self.scene.length_scale
             x0, q0, u0 = st.positions(), st.rotations(), u
             u = self._move(st, control, u, d[:-1], d[-1])
             if small:
-                ok, *_ = nt._check(st, control)
+                ok, *_ = nt.check(st, control)
                 if not ok:  # the corrected state misses the residual measures: try the iterate itself
                     st.x.assign(x0)
                     st.q.assign(q0)
                     u = u0
                     self._set(st, control, u)
-                    ok, *_ = nt._check(st, control)
+                    ok, *_ = nt.check(st, control)
                 if ok:
                     dz = self._offset(st, predicted)
                     if np.sqrt(self._dot((dz, u - u_pred), (dz, u - u_pred))) > MAX_CORRECTION * ds:

@@ -73,6 +73,16 @@ class Newton:
     """Newton-Raphson on a ``Scene``'s static residual, float64: the reference solver (module
     docstring). ``solve(state, control, max_iter=None)`` returns a ``SolveResult`` (``rates``: the
     measured orders of convergence); ``protocol.follow`` steps a load with step cutting.
+
+    The solvers built on Newton's linearization (``pseudo_time.PseudoTime``, ``continuation``) use
+    these pieces, all per copy and on the free DOFs where they take a correction dq: ``forces``
+    (the full residual g and the force measure), ``check`` (the stopping rule at a state),
+    ``factor`` (a tangent's solve), ``step_cap`` (the trust region), ``move`` (a state moved by
+    a dq), ``norm`` and ``correction_error`` (a dq's scaled rms and largest entry), ``finite``,
+    ``split`` (a full DOF vector into node and frame rows); and the arrays ``free`` (the free
+    DOFs), ``free_copies`` and ``dof_copies`` (each free or each DOF's copy), ``dof_weights``
+    (a free DOF's length per unit / L_s), ``diag_slots`` (each DOF group's diagonal tangent
+    block), ``linear`` (the ``LinearSolver``).
     """
 
     def __init__(self, scene, tol: float | None = None, disp_tol: float | None = None, max_iter: int = 40,
@@ -97,78 +107,78 @@ class Newton:
         self.max_iter = positive_int("max_iter", max_iter, 0)
         self.max_halvings = positive_int("max_halvings", max_halvings)
         m = scene.model
-        self.free, self._copy = free_dofs(scene)  # the free DOFs and the copy of each
+        self.free, self.free_copies = free_dofs(scene)  # the free DOFs and the copy of each
         # DOF -> length measure (nm per nm, or per rad: the frame length) / L_s, and DOF -> copy
         w = np.concatenate([np.ones(3 * m.n_nodes), np.repeat(m.host["frame_length"], 3)]) / scene.length_scale
-        self._w = w[self.free]
-        self._per_free = PerCopy(self._copy, m.n_copies)  # reductions over each copy's free DOFs
-        self._dof_copy = dof_copy(m)  # every DOF's copy
-        self._per_dof = PerCopy(self._dof_copy, m.n_copies)  # reductions over each copy's DOFs
+        self.dof_weights = w[self.free]
+        self._per_free = PerCopy(self.free_copies, m.n_copies)  # reductions over each copy's free DOFs
+        self.dof_copies = dof_copy(m)  # every DOF's copy
+        self._per_dof = PerCopy(self.dof_copies, m.n_copies)  # reductions over each copy's DOFs
         self._per_node = PerCopy(m.host["node_copy"], m.n_copies)
         self._per_frame = PerCopy(m.host["frame_copy"], m.n_copies)
-        self._count = np.bincount(self._copy, minlength=m.n_copies)
+        self._count = np.bincount(self.free_copies, minlength=m.n_copies)
         self._measure = convergence.Measure(scene)
         self._placement = Placement(scene)
-        self._linear = LinearSolver(scene)
+        self.linear = LinearSolver(scene)
         groups = np.arange(m.n_nodes + m.n_frames)
-        self._diag = tangent_pattern(scene).slots_of(groups, groups)  # each DOF group's diagonal block (-1: none)
+        self.diag_slots = tangent_pattern(scene).slots_of(groups, groups)  # each DOF group's diagonal block (-1: none)
         self._free_nodes = np.flatnonzero(scene.node_free)
         self._per_free_node = PerCopy(m.host["node_copy"][self._free_nodes], m.n_copies)
 
     # ------------------------------------------------------------------ pieces (per copy)
-    def _forces(self, state, control):
+    def forces(self, state, control):
         f, tau = self.scene.evaluate_forces(state, control)
         g = np.concatenate([f.numpy().astype(np.float64).ravel(), tau.numpy().astype(np.float64).ravel()])
         return g, self.scene.residual(f, tau)
 
-    def _finite(self, g) -> np.ndarray:
+    def finite(self, g) -> np.ndarray:
         """Per copy: every entry of its part of the full DOF vector g is finite."""
         return self._per_dof.all_finite(g)
 
-    def _norm(self, dq) -> np.ndarray:
+    def norm(self, dq) -> np.ndarray:
         """Per copy the root-mean-square of its scaled correction (positions / L_s, rotations x l / L_s)."""
-        return np.sqrt(self._per_free.sum((self._w * dq) ** 2) / np.maximum(self._count, 1))
+        return np.sqrt(self._per_free.sum((self.dof_weights * dq) ** 2) / np.maximum(self._count, 1))
 
-    def _error(self, dq) -> np.ndarray:
+    def correction_error(self, dq) -> np.ndarray:
         """Per copy the largest scaled |dq_i| (the correction's error estimate, relative to L_s)."""
-        return self._per_free.max(np.abs(self._w * dq))
+        return self._per_free.max(np.abs(self.dof_weights * dq))
 
-    def _step_cap(self, dq) -> np.ndarray:
+    def step_cap(self, dq) -> np.ndarray:
         """Per copy the largest a with |a dtheta| <= MAX_ROTATION (rad) and |a dx| <= L_s at every
         DOF: a trust region that keeps trial states sane where the tangent is nearly singular."""
         m = self.scene.model
         full = np.zeros(m.n_dofs)
         full[self.free] = dq
-        dx, dth = self._split(full)
+        dx, dth = self.split(full)
         big = np.maximum(self._per_frame.max(np.linalg.norm(dth, axis=1) / MAX_ROTATION),
                          self._per_node.max(np.linalg.norm(dx, axis=1) / self.scene.length_scale))
         return np.where(big > 0, np.minimum(1.0, 1.0 / np.where(big > 0, big, 1.0)), 1.0)
 
-    def _move(self, st, x0, q0, dq_free, a, moving):
+    def move(self, st, x0, q0, dq_free, a, moving):
         """st <- (x0, q0) moved by a (per copy) x the free-DOF correction dq_free, for ``moving``."""
         full = np.zeros(self.scene.model.n_dofs)
         full[self.free] = dq_free
-        dx, dth = self._split(full)
+        dx, dth = self.split(full)
         self._placement.apply(st, x0, q0, dx, dth, a, moving)
 
-    def _factor(self, K):
+    def factor(self, K):
         """A solver rhs -> (dq_f, ok per copy) of K_ff dq_f = rhs on the free DOFs (one tangent,
         many right-hand sides; ``solvers.linear``, each copy's block on its own); ok is False for
         a copy whose block is singular or whose solution is not finite."""
-        return self._linear.factor_copies(K)
+        return self.linear.factor_copies(K)
 
-    def _split(self, full):
+    def split(self, full):
         m = self.scene.model
         return full[: 3 * m.n_nodes].reshape(-1, 3), full[3 * m.n_nodes:].reshape(-1, 3)
 
-    def _check(self, st, control, tolerances=None):
+    def check(self, st, control, tolerances=None):
         """Both residual measures at ``st``, with the Gershgorin stiffness of ``st``: (met per copy,
         of ``tolerances`` (default Newton's own), g, force measure, displacement measure)."""
         self._measure.refresh(st, control)
         f, tau = self.scene.evaluate_forces(st, control)
         g = np.concatenate([f.numpy().astype(np.float64).ravel(), tau.numpy().astype(np.float64).ravel()])
         res, disp = self._measure(f, tau)
-        return self._finite(g) & (tolerances or self.tolerances).met(res, disp), g, res, disp
+        return self.finite(g) & (tolerances or self.tolerances).met(res, disp), g, res, disp
 
     def _presmooth(self, st, control, K, g, res, moving):
         """The pre-smoothing (module docstring) of the copies ``moving`` at st, whose tangent is K
@@ -176,7 +186,7 @@ class Newton:
         smoothed keeps its positions exactly)."""
         m = self.scene.model
         nodes = self._free_nodes
-        slots = self._diag[nodes]
+        slots = self.diag_slots[nodes]
         copy = m.host["node_copy"][nodes]
         ok = slots >= 0
         if not ok.any():
@@ -197,11 +207,11 @@ class Newton:
                 break
             x[nodes[sel]] += np.linalg.solve(Kd[sel], f[sel][..., None])[..., 0]
             st.x.assign(x)
-            g, res = self._forces(st, control)
-        done = moving & self._finite(g) & (res < res0)
+            g, res = self.forces(st, control)
+        done = moving & self.finite(g) & (res < res0)
         if not np.array_equal(done, moving):
             st.x.assign(np.where(done[m.host["node_copy"]][:, None], x, x0))
-            g, res = self._forces(st, control)
+            g, res = self.forces(st, control)
         return done, g, res
 
     def _damped_step(self, st, control, x0, q0, dq, solve, lam, moving):
@@ -210,7 +220,7 @@ class Newton:
         to every accepted step, and (g, res) there; a copy with a message failed and is left at
         (x0, q0)."""
         B = self.scene.model.n_copies
-        n_dq = self._norm(dq)
+        n_dq = self.norm(dq)
         lam = np.where(moving, lam, 0.0)
         pending, grown = moving.copy(), np.zeros(B, dtype=bool)
         tries = np.zeros(B, dtype=np.int64)
@@ -231,10 +241,10 @@ class Newton:
             if not pending.any():
                 break
             tries[pending] += 1
-            self._move(st, x0, q0, dq, lam, moving & ~failed)
-            g, res = self._forces(st, control)
+            self.move(st, x0, q0, dq, lam, moving & ~failed)
+            g, res = self.forces(st, control)
             placed = (lam.copy(), moving & ~failed, g, res)
-            finite = self._finite(g)
+            finite = self.finite(g)
             nf = pending & ~finite
             lam[nf] *= 0.5
             fail(nf & (lam < LAMBDA_MIN), damping)
@@ -244,10 +254,10 @@ class Newton:
             bar, ok = solve(g[self.free])
             fail(ev & ~ok, "non-finite simplified correction")
             ev &= ok
-            on = ev[self._copy]
+            on = ev[self.free_copies]
             dq_bar[on] = bar[on]
-            n_bar = self._norm(bar)
-            denom = self._norm(bar - (1.0 - lam)[self._copy] * dq)
+            n_bar = self.norm(bar)
+            denom = self.norm(bar - (1.0 - lam)[self.free_copies] * dq)
             with np.errstate(divide="ignore", invalid="ignore"):
                 mu = np.where(denom > 0, 0.5 * n_dq * lam * lam / np.where(denom > 0, denom, 1.0), np.inf)
             reject = ev & (n_bar >= (1.0 - 0.25 * lam) * n_dq)  # restricted monotonicity test failed
@@ -260,8 +270,8 @@ class Newton:
         final = moving & ~failed
         if placed is not None and np.array_equal(placed[1], final) and np.array_equal(placed[0][final], lam[final]):
             return lam, dq_bar, message, placed[2], placed[3]  # st is at the accepted steps already
-        self._move(st, x0, q0, dq, lam, final)
-        return (lam, dq_bar, message) + self._forces(st, control)
+        self.move(st, x0, q0, dq, lam, final)
+        return (lam, dq_bar, message) + self.forces(st, control)
 
     # ------------------------------------------------------------------ solve
     def solve(self, state, control, max_iter: int | None = None, copies=None) -> SolveResult:
@@ -287,27 +297,27 @@ class Newton:
         moved = self._per_dof.any(np.abs(dc) > 0.0)
         pred = todo & moved
         if pred.any():
-            _, res_plain = self._forces(st, control)  # the clamped DOFs moved alone
+            _, res_plain = self.forces(st, control)  # the clamped DOFs moved alone
             st.x.assign(x_old)
             st.q.assign(q_old)
-            g, _ = self._forces(st, control)
+            g, _ = self.forces(st, control)
             K = stiffness(sc, st, self.exact, control)
             fixed = np.setdiff1d(np.arange(m.n_dofs), self.free)
-            dq, ok = self._linear.solve_copies(K, g[self.free] - K.tocsr()[self.free][:, fixed] @ dc[fixed])
+            dq, ok = self.linear.solve_copies(K, g[self.free] - K.tocsr()[self.free][:, fixed] @ dc[fixed])
             full = dc.copy()
-            use = ok[self._copy]
+            use = ok[self.free_copies]
             full[self.free[use]] = dq[use]
-            dx, dth = self._split(full)
+            dx, dth = self.split(full)
             self._placement.apply(st, x_old, q_old, dx, dth, np.ones(B), pred)
-            g, res = self._forces(st, control)
-            plain = ~pred | ~(self._finite(g) & (res < res_plain))  # keep the better start
+            g, res = self.forces(st, control)
+            plain = ~pred | ~(self.finite(g) & (res < res_plain))  # keep the better start
             st.assign_copies(State(wp.array(x_new, dtype=m.types.vec3, device=m.device),
                                    wp.array(q_new, dtype=m.types.quat, device=m.device), st.v, st.w), m, plain)
-        g, res = self._forces(st, control)
+        g, res = self.forces(st, control)
         history = [float(res[todo].max())]
         K_start = None  # the start's tangent, where the pre-smoothing left every copy as it was
         start, smoothed = None, np.zeros(B, dtype=bool)  # the start before the pre-smoothing
-        smooth = todo & self._finite(g)
+        smooth = todo & self.finite(g)
         if self.presmooth and smooth.any():
             start = State(wp.array(st.positions(), dtype=m.types.vec3, device=m.device),
                           wp.array(st.rotations(), dtype=m.types.quat, device=m.device), st.v, st.w)
@@ -340,24 +350,24 @@ class Newton:
             return back
 
         while active.any():
-            if restart(active & ~self._finite(g)).any():
-                g, res = self._forces(st, control)
-            stop(active & ~self._finite(g), "non-finite residual")
+            if restart(active & ~self.finite(g)).any():
+                g, res = self.forces(st, control)
+            stop(active & ~self.finite(g), "non-finite residual")
             if not active.any():
                 break
             K = stiffness(sc, st, self.exact, control) if K_start is None else K_start
             K_start = None
-            solve = self._factor(K)
+            solve = self.factor(K)
             dq, ok = solve(g[self.free])
             if restart(active & ~ok).any():
-                g, res = self._forces(st, control)
+                g, res = self.forces(st, control)
                 continue
             stop(active & ~ok, "singular tangent")
             if not active.any():
                 break
-            dq[~active[self._copy]] = 0.0
+            dq[~active[self.free_copies]] = 0.0
             x0, q0 = st.positions(), st.rotations()
-            err = np.where(active, self._error(dq), err)
+            err = np.where(active, self.correction_error(dq), err)
             cand = active & ~checked & (err <= self.tolerances.displacement)
             if cand.any():
                 met, g, res, disp = self._finish(st, control, x0, q0, dq, cand, disp)
@@ -365,7 +375,7 @@ class Newton:
                 active &= ~met
                 x0, q0 = st.positions(), st.rotations()
             if restart(active & (it >= max_iter)).any():
-                g, res = self._forces(st, control)
+                g, res = self.forces(st, control)
                 continue
             for c in np.flatnonzero(active & (it >= max_iter)):
                 active[c] = False
@@ -374,30 +384,30 @@ class Newton:
             # Deuflhard's prediction from the last step
             a = active & has_prev
             if a.any():
-                denom = self._norm(prev_bar - dq) * self._norm(dq)
+                denom = self.norm(prev_bar - dq) * self.norm(dq)
                 with np.errstate(divide="ignore", invalid="ignore"):
-                    guess = np.minimum(1.0, prev_n * self._norm(prev_bar) / np.where(denom > 0, denom, 1.0) * prev_lam)
+                    guess = np.minimum(1.0, prev_n * self.norm(prev_bar) / np.where(denom > 0, denom, 1.0) * prev_lam)
                 lam = np.where(a, np.where(denom > 0, np.maximum(guess, LAMBDA_MIN), 1.0), lam)
-            lam = np.where(active, np.minimum(lam, self._step_cap(dq)), lam)
+            lam = np.where(active, np.minimum(lam, self.step_cap(dq)), lam)
             lam, dq_bar, msg, g, res = self._damped_step(st, control, x0, q0, dq, solve, lam, active)
             it[active] += 1
             failed = active & np.array([bool(t) for t in msg])
             back = restart(failed)
             if back.any():
                 failed &= ~back
-                g, res = self._forces(st, control)
+                g, res = self.forces(st, control)
             for c in np.flatnonzero(failed):
                 reason[c] = msg[c]
             stepped = active & ~failed & ~back
             active &= ~failed
             if stepped.any():
                 history.append(float(res[stepped].max()))
-            on = stepped[self._copy]
+            on = stepped[self.free_copies]
             prev_bar = np.where(on, dq_bar, prev_bar)
-            prev_n = np.where(stepped, self._norm(dq), prev_n)
+            prev_n = np.where(stepped, self.norm(dq), prev_n)
             prev_lam = np.where(stepped, lam, prev_lam)
             has_prev |= stepped
-            err_bar = self._error(dq_bar)
+            err_bar = self.correction_error(dq_bar)
             checked = stepped & (lam == 1.0) & (err_bar <= self.tolerances.displacement)
             if checked.any():  # the simplified correction certifies the new iterate (NLEQ-ERR's test)
                 err = np.where(checked, err_bar, err)
@@ -423,22 +433,22 @@ class Newton:
         state, a relaxation's too, to the discrete equilibrium. inf where the tangent is singular."""
         st = state.copy()
         self.scene.apply_constraints(st, control)
-        g, _ = self._forces(st, control)
-        dq, ok = self._factor(stiffness(self.scene, st, True, control))(g[self.free])
-        ok &= self._finite(g)
-        return np.where(ok, self._error(np.where(np.isfinite(dq), dq, 0.0)), np.inf)
+        g, _ = self.forces(st, control)
+        dq, ok = self.factor(stiffness(self.scene, st, True, control))(g[self.free])
+        ok &= self.finite(g)
+        return np.where(ok, self.correction_error(np.where(np.isfinite(dq), dq, 0.0)), np.inf)
 
     def _finish(self, st, control, x0, q0, dq, copies, disp):
         """For ``copies``, whose correction dq from (x0, q0) = st is below disp_tol: the corrected
         state if it meets the residual measures, else st itself if that does. Returns (met per copy
         of ``copies``, g, res, disp) at st as left (``disp`` updated for ``copies``)."""
         ones = np.ones(self.scene.model.n_copies)
-        self._move(st, x0, q0, dq, ones, copies)
-        met, g, res, d = self._check(st, control)
+        self.move(st, x0, q0, dq, ones, copies)
+        met, g, res, d = self.check(st, control)
         back = copies & ~met
         if back.any():
-            self._move(st, x0, q0, dq, ones, copies & met)  # the others back at (x0, q0)
-            met2, g, res, d = self._check(st, control)
+            self.move(st, x0, q0, dq, ones, copies & met)  # the others back at (x0, q0)
+            met2, g, res, d = self.check(st, control)
             met = np.where(back, met2, met)
         return copies & met, g, res, np.where(copies, d, disp)
 

@@ -70,7 +70,7 @@ class PseudoTime:
     def _shifted(self, K, base, D, dt):
         """K's blocks set to ``base`` + diag(D / dt) (dt per copy), in place."""
         K.data[:] = base
-        diag = self.newton._diag
+        diag = self.newton.diag_slots
         has = diag >= 0
         scale = D.reshape(-1, 3) / dt[self._group_copy][:, None]
         for c in range(3):
@@ -88,12 +88,12 @@ class PseudoTime:
         todo = copy_mask(copies, B)
         st = state.copy()
         sc.apply_constraints(st, control)
-        met, g, res, disp = nw._check(st, control, self.tolerances)
+        met, g, res, disp = nw.check(st, control, self.tolerances)
         converged = todo & met
         reason = ["" if todo[c] else NOT_ASKED for c in range(B)]
         active = todo & ~met
         dt, steps = np.full(B, DT0), np.zeros(B, dtype=np.int64)
-        free_copy = nw._copy
+        free_copy = nw.free_copies
         history, K = [float(res[todo].max())], None
 
         def give_up(mask, text):
@@ -110,23 +110,23 @@ class PseudoTime:
                 K = stiffness(sc, st, nw.exact, control)
                 base = K.data.copy()
                 D = np.maximum(np.asarray(abs(K).sum(axis=1)).ravel(), np.finfo(float).tiny)
-            solve = nw._factor(self._shifted(K, base, D, dt))
+            solve = nw.factor(self._shifted(K, base, D, dt))
             dq, ok = solve(g[nw.free])
-            tree = nw._linear.tree
+            tree = nw.linear.tree
             indefinite = active & (tree.inertia != 0) if tree is not None else np.zeros(B, dtype=bool)
             ok &= ~indefinite
             dq[~(active & ok)[free_copy]] = 0.0
             steps[active] += 1
             moving = active & ok
-            a = np.minimum(1.0, nw._step_cap(dq))
+            a = np.minimum(1.0, nw.step_cap(dq))
             x0, q0 = st.positions(), st.rotations()
-            nw._move(st, x0, q0, dq, a, moving)
-            g_new, res_new = nw._forces(st, control)
+            nw.move(st, x0, q0, dq, a, moving)
+            g_new, res_new = nw.forces(st, control)
             step = a[free_copy] * dq
             bar, ok_bar = solve(g_new[nw.free] - D[nw.free] / dt[free_copy] * step)
             with np.errstate(divide="ignore", invalid="ignore"):
-                theta = nw._norm(bar) / nw._norm(step)
-            accept = moving & nw._finite(g_new) & ok_bar & (theta <= self.theta_max)
+                theta = nw.norm(bar) / nw.norm(step)
+            accept = moving & nw.finite(g_new) & ok_bar & (theta <= self.theta_max)
             reject = active & ~accept
             with np.errstate(divide="ignore", invalid="ignore"):
                 factor = 0.5 * self.theta_max / theta
@@ -135,20 +135,20 @@ class PseudoTime:
             dt = np.where(reject & ~indefinite, dt * np.clip(factor, SHRINK, 0.5), dt)
             dt = np.where(indefinite, dt * INDEFINITE, dt)
             if reject.any():  # the rejected copies back where their step started
-                nw._move(st, x0, q0, dq, a, accept)
+                nw.move(st, x0, q0, dq, a, accept)
             if not accept.any():
                 continue
-            g = np.where(accept[nw._dof_copy], g_new, g)
+            g = np.where(accept[nw.dof_copies], g_new, g)
             res = np.where(accept, res_new, res)
             history.append(float(res[accept].max()))
             K = None
             cand = accept & (res <= self.tolerances.force)
             if cand.any():
-                met, _, _, d = nw._check(st, control, self.tolerances)
+                met, _, _, d = nw.check(st, control, self.tolerances)
                 disp = np.where(cand, d, disp)
                 converged |= cand & met
                 active &= ~(cand & met)
-        _, _, res, disp = nw._check(st, control, self.tolerances)
+        _, _, res, disp = nw.check(st, control, self.tolerances)
         st.assign_copies(state, sc.model, ~todo)
         return SolveResult(converged=bool(converged[todo].all()), iterations=int(steps[todo].max(initial=0)),
                            residual=res, method="implicit", message=joined_reasons(reason, todo), history=history,
