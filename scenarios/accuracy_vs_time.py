@@ -8,7 +8,9 @@ Sweeps: pad mesh (--meshes), relaxation tolerance (--tols, at 300 pad elements),
 variant (kinetic / viscous / FIRE), Newton on each mesh, and float32 where it is offered (its
 round-off floor decides). Each run records the error in P_max and in the jump-off displacement,
 the wall time and the iterations. Writes DIR/accuracy_vs_time.csv (one row per run),
-DIR/accuracy_vs_time.json and DIR/accuracy_vs_time.png (error against time, one marker per run).
+DIR/accuracy_vs_time.json and DIR/accuracy_vs_time.png (error against time, one marker per run);
+the CSV and JSON after every run (``complete`` false until the last; the plot and the --merge rows
+come with the last), so that an interrupted sweep keeps the runs it finished.
 
     python scenarios/accuracy_vs_time.py --out out/accuracy --device cuda
 """
@@ -122,30 +124,51 @@ def main(argv=None) -> int:
         with open(args.reference_from) as fh:
             rows.append(json.load(fh)["reference"])
         plan = plan[1:]
+    runs = list(rows)  # the reference, then one row per setting run here
+
+    def table(with_merged: bool) -> list:
+        """This run's rows (and, with ``with_merged``, the --merge files'), with their errors."""
+        out = [dict(r) for r in runs]
+        ran = {setting_key(r) for r in out[1:]}
+        for path in args.merge if with_merged else ():  # rows of earlier runs (other meshes; other machines'
+            with open(path) as fh:  # time is not mixed, and a setting this run ran again is this run's)
+                out += [dict(r, family=r["family"] if r["family"] != "reference" else "newton")
+                        for r in json.load(fh)["rows"] if r["device"] == device and r != out[0]
+                        and setting_key(r) not in ran]
+        out = [r for r in out if r["family"] != "preset" or matches_preset(r) == r["preset"]]  # drop stale presets
+        for r in out:
+            r["preset"] = matches_preset(r)
+        errors(out)
+        return out
+
+    def write(complete: bool) -> list:
+        """The results so far into --out (each finished setting is kept should a later one be
+        interrupted); the plot and the merged rows once all have run."""
+        out = table(with_merged=complete)
+        with staged_output(args.out, "scenarios/accuracy_vs_time.py") as tmp:
+            write_csv(tmp / "accuracy_vs_time.csv", out)
+            write_json(tmp / "accuracy_vs_time.json", {"reference": out[0], "rows": out, "complete": complete,
+                                                       "settings_planned": len(plan),
+                                                       "environment": environment(device)})
+            if complete:
+                plot(out, tmp / "accuracy_vs_time.png", device)
+        return out
+
     for k, setting in enumerate(plan):
         row = run_one(setting, device, args.du, progress=not args.quiet)
-        rows.append(row)
+        runs.append(row)
         print(f"[{k + 1}/{len(plan)}] {row['family']:9s} {row['solver']:6s} {row['method']:7s} n_pad={row['n_pad']:4d} "
               f"tol={row['tol']:.0e} {row['dtype']}: ok={row['ok']} P_max={row['P_max_nN']} "
               f"u_C={row['u_jump_off_nm']} wall={row['wall_s']:.1f}s {row['message'][:120]}", flush=True)
-    if not rows[0]["ok"]:
-        print("the reference run failed:", rows[0]["message"], file=sys.stderr)
+        if not runs[0]["ok"]:
+            break
+        if k < len(plan) - 1:
+            write(complete=False)
+    if not runs[0]["ok"]:  # nothing to measure the errors against
+        print("the reference run failed:", runs[0]["message"], file=sys.stderr)
         return 1
-    ran = {setting_key(r) for r in rows[1:]}
-    for path in args.merge:  # rows of earlier runs (other meshes; other machines' time is not mixed, and a
-        with open(path) as fh:  # setting this run ran again is this run's)
-            rows += [dict(r, family=r["family"] if r["family"] != "reference" else "newton")
-                     for r in json.load(fh)["rows"] if r["device"] == device and r != rows[0]
-                     and setting_key(r) not in ran]
-    rows = [r for r in rows if r["family"] != "preset" or matches_preset(r) == r["preset"]]  # drop stale presets
-    for r in rows:
-        r["preset"] = matches_preset(r)
-    errors(rows)
+    rows = write(complete=True)
     ref = rows[0]
-    with staged_output(args.out, "scenarios/accuracy_vs_time.py") as tmp:
-        write_csv(tmp / "accuracy_vs_time.csv", rows)
-        write_json(tmp / "accuracy_vs_time.json", {"reference": ref, "rows": rows, "environment": environment(device)})
-        plot(rows, tmp / "accuracy_vs_time.png", device)
     print(f"\nreference: Newton, {ref['n_pad']} pad elements: P_max = {ref['P_max_nN']:.4f} nN, "
           f"u_jump_off = {ref['u_jump_off_nm']:.2f} nm ({device})")
     print(f"{'family':10s}{'setting':36s}{'err P_max':>11s}{'solver err':>11s}{'err u_C nm':>11s}{'wall s':>9s}")

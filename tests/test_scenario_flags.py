@@ -248,3 +248,37 @@ def test_an_interrupted_batch_benchmark_keeps_the_sizes_it_finished(tmp_path, mo
     got = json.loads((out / "bench_spatula_batch.json").read_text())
     assert not got["complete"] and got["sizes_asked"] == [1, 2]
     assert [r["B"] for r in got["rows"]] == [1] and got["rows"][0]["P_max_nN_max"] == 8.0
+
+
+def test_an_interrupted_accuracy_sweep_keeps_the_runs_it_finished(tmp_path, monkeypatch, capsys):
+    """accuracy_vs_time.py writes after every run: Ctrl-C during the third setting leaves the
+    reference and the second, with their errors, marked incomplete; the finished sweep writes all,
+    complete, with its plot (each pull-off replaced by a stand-in: the script's bookkeeping)."""
+    from warpgecko.io.cli import run
+
+    mod = script("accuracy_vs_time.py")
+    calls = []
+
+    def stand_in(setting, device, du, progress):
+        calls.append(setting["n_pad"])
+        if len(calls) == stop_at:
+            raise KeyboardInterrupt
+        return dict(setting, n_shaft=35, device=device, du_nm=du, ok=True, P_max_nN=8.0 + 1.0 / setting["n_pad"],
+                    u_jump_off_nm=184.0, u_at_P_max_nm=158.0, H_sp_nm=670.0, iterations=1, solves=1, message="",
+                    wall_s=0.1 * len(calls))
+
+    monkeypatch.setattr(mod, "run_one", stand_in)
+    argv = ["--meshes", "75,150,300", "--families", "mesh", "--device", "cpu", "--quiet"]
+    out = tmp_path / "a"
+    stop_at = 3  # the reference (300, Newton), mesh 75, then mesh 150 is interrupted
+    assert run(mod.main, ["--out", str(out), *argv]) == 130 and calls == [300, 75, 150]
+    assert capsys.readouterr().err.strip().splitlines()[-1] == "interrupted; unfinished results not written"
+    got = json.loads((out / "accuracy_vs_time.json").read_text())
+    assert not got["complete"] and got["settings_planned"] == 4 and [r["n_pad"] for r in got["rows"]] == [300, 75]
+    assert got["rows"][1]["err_P_max_rel"] == pytest.approx((1 / 75 - 1 / 300) / (8 + 1 / 300))
+    assert not (out / "accuracy_vs_time.png").exists()
+    calls.clear()
+    stop_at = 0
+    assert run(mod.main, ["--out", str(out), *argv]) == 0 and calls == [300, 75, 150, 300]
+    got = json.loads((out / "accuracy_vs_time.json").read_text())
+    assert got["complete"] and len(got["rows"]) == 4 and (out / "accuracy_vs_time.png").exists()
