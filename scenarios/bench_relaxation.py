@@ -14,7 +14,8 @@ dead tip load (P L^2/EI = 5), batch 1 and batch B (default 1024 on a GPU, 16 on 
   is installed (extra 'bench');
 * with --compare-cpu on a GPU: the CPU and GPU equilibria (cantilever and a branched tree).
 
-Writes DIR/bench_relaxation.json, .csv and a PNG; prints a table.
+Writes DIR/bench_relaxation.json and .csv after every measurement (``complete`` false until the
+end, so that a run cut short keeps what it measured) and a PNG at the end; prints a table.
 
     python scenarios/bench_relaxation.py --out out/bench --device cpu
 """
@@ -147,6 +148,16 @@ def main(argv=None) -> int:
     rows, notes = [], []
     ref = {}
     compare = {}
+
+    def write(complete: bool) -> None:
+        """The rows so far into --out (a run cut short keeps what it measured); the plot at the end."""
+        with staged_output(args.out, "scenarios/bench_relaxation.py") as tmp:
+            write_json(tmp / "bench_relaxation.json", {"rows": rows, "notes": notes, "cpu_vs_gpu": compare,
+                                                        "complete": complete, "tip_force_nN": P_TIP, "tol": args.tol,
+                                                        "environment": environment(device)})
+            write_csv(tmp / "bench_relaxation.csv", rows)
+            if complete:
+                plot(rows, tmp / "bench_relaxation.png", device)
     if gpu and args.compare_cpu:  # first: the check that matters most on a machine held for minutes
         compare = compare_cpu_gpu(device)
         print("cpu vs gpu:", compare, flush=True)
@@ -164,6 +175,7 @@ def main(argv=None) -> int:
             print(f"{what:15s} cpu  n={n:5d}: {wall:8.3f} s, {its} Newton iterations "
                   f"({len(factors)} load step{'s' if len(factors) > 1 else ''}), |x - x_newton|/L = "
                   f"{rows[-1]['tip_error_rel']:.1e}", flush=True)
+    write(complete=False)
     b1_its = {}
     for n in nodes:
         for B in (1, big):
@@ -199,6 +211,7 @@ def main(argv=None) -> int:
                              "tip_error_rel": err})
                 print(f"solve    {device:6s} n={n:5d} B={B:5d} {meth:8s}: {wall:9.3f} s, {r.iterations} it, "
                       f"converged={r.converged}, |x - x_newton|/L = {err:.1e}", flush=True)
+                write(complete=False)
     if not gpu and not args.no_pyelastica:
         try:
             import pyelastica_reference as pe
@@ -230,12 +243,7 @@ def main(argv=None) -> int:
                           f"tip error {tt['tip_error_rel']:.1e}", flush=True)
                 except Exception as exc:  # report, do not hide
                     notes.append(f"PyElastica n={n} failed: {type(exc).__name__}: {exc}")
-    with staged_output(args.out, "scenarios/bench_relaxation.py") as tmp:
-        write_json(tmp / "bench_relaxation.json", {"rows": rows, "notes": notes, "cpu_vs_gpu": compare,
-                                                    "tip_force_nN": P_TIP, "tol": args.tol,
-                                                    "environment": environment(device)})
-        write_csv(tmp / "bench_relaxation.csv", rows)
-        plot(rows, tmp / "bench_relaxation.png", device)
+    write(complete=True)
     for n in notes:
         print("note:", n)
     return 0

@@ -282,3 +282,23 @@ def test_an_interrupted_accuracy_sweep_keeps_the_runs_it_finished(tmp_path, monk
     assert run(mod.main, ["--out", str(out), *argv]) == 0 and calls == [300, 75, 150, 300]
     got = json.loads((out / "accuracy_vs_time.json").read_text())
     assert got["complete"] and len(got["rows"]) == 4 and (out / "accuracy_vs_time.png").exists()
+
+
+def test_an_interrupted_relaxation_benchmark_keeps_what_it_measured(tmp_path, monkeypatch, capsys):
+    """bench_relaxation.py writes after every measurement: Ctrl-C in the first time-to-equilibrium
+    solve leaves Newton's rows, marked incomplete, and no plot."""
+    from warpgecko.io.cli import run
+
+    mod = script("bench_relaxation.py")
+
+    def interrupted(*args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(mod, "solve_time", interrupted)
+    out = tmp_path / "b"
+    argv = ["--out", str(out), "--nodes", "16", "--methods", "viscous", "--no-pyelastica", "--device", "cpu"]
+    assert run(mod.main, argv) == 130
+    capsys.readouterr()
+    got = json.loads((out / "bench_relaxation.json").read_text())
+    assert not got["complete"] and [r["what"] for r in got["rows"]] == ["newton", "newton-5-steps"]
+    assert got["rows"][1]["tip_error_rel"] < 1e-12 and not (out / "bench_relaxation.png").exists()
