@@ -302,3 +302,33 @@ def test_an_interrupted_relaxation_benchmark_keeps_what_it_measured(tmp_path, mo
     got = json.loads((out / "bench_relaxation.json").read_text())
     assert not got["complete"] and [r["what"] for r in got["rows"]] == ["newton", "newton-5-steps"]
     assert got["rows"][1]["tip_error_rel"] < 1e-12 and not (out / "bench_relaxation.png").exists()
+
+
+def test_an_interrupted_convergence_study_keeps_what_it_measured(tmp_path, monkeypatch, capsys):
+    """convergence_study.py writes after every run: Ctrl-C in the second leaves the first row,
+    marked incomplete (the routes replaced by a stand-in that returns the unloaded state)."""
+    from types import SimpleNamespace
+
+    import warpgecko.verification as verification
+    from warpgecko.io.cli import run
+
+    calls = []
+
+    def routes(scene):
+        def solve():
+            calls.append(scene.model.n_nodes)
+            if len(calls) == 2:
+                raise KeyboardInterrupt
+            return SimpleNamespace(converged=False, method="stand-in", message="not solved", state=scene.state(),
+                                   iterations=0, history=[], tolerances=SimpleNamespace(force=1.0, displacement=1.0))
+        return {name: solve for name in ("newton", "route", "relax")}
+
+    monkeypatch.setattr(verification, "default_routes", routes)
+    out = tmp_path / "c"
+    argv = ["--out", str(out), "--cases", "mixed-soft-root", "--device", "cpu"]
+    assert run(script("convergence_study.py").main, argv) == 130 and calls == [21, 41]
+    capsys.readouterr()
+    got = json.loads((out / "convergence.json").read_text())
+    assert not got["complete"] and len(got["rows"]) == 1
+    row = got["rows"][0]
+    assert row["n_elements"] == 20 and not row["converged"] and row["tip_error_over_L"] > 0
