@@ -5,8 +5,8 @@ Every check here names the flag and its allowed range and runs before anything i
 written, so a mistake costs seconds, not a run: the argument types at parsing, then ``check_out``,
 ``check_record`` and ``read_spatula`` (none of them imports Warp). ``run`` turns the outcomes into
 exit codes: 0 done, 1 a solver failure (nothing written), 2 a bad argument, 130 Ctrl-C and 143
-SIGTERM (one line "interrupted; unfinished results not written", no traceback; the benchmarks and
-``accuracy_vs_time.py`` write as they go and keep what they finished).
+SIGTERM (one line "interrupted; unfinished results not written", no traceback; the benchmarks,
+``accuracy_vs_time.py`` and ``convergence_study.py`` write as they go and keep what they finished).
 """
 from __future__ import annotations
 
