@@ -119,12 +119,11 @@ def main(argv=None) -> int:
     for name in args.presets:
         plan += [dict(base, family="preset", preset=name, **spatula_preset(name))]
     plan = [s for s in plan if s["family"] == "reference" or s["family"] in args.families]
-    rows = []
+    runs = []  # the reference, then one row per setting run here
     if args.reference_from:
         with open(args.reference_from) as fh:
-            rows.append(json.load(fh)["reference"])
+            runs.append(json.load(fh)["reference"])
         plan = plan[1:]
-    runs = list(rows)  # the reference, then one row per setting run here
 
     def table(with_merged: bool) -> list:
         """This run's rows (and, with ``with_merged``, the --merge files'), with their errors."""

@@ -65,9 +65,6 @@ def main(argv=None) -> int:
 
     def write(complete: bool) -> None:
         """The rows so far (each finished size is kept should a later one be interrupted or fail)."""
-        base = rows[0]["per_variant_s"]
-        for r in rows:
-            r["per_variant_over_first"] = r["per_variant_s"] / base
         with staged_output(args.out, "scenarios/bench_spatula_batch.py") as tmp:
             write_json(tmp / "bench_spatula_batch.json",
                        {"rows": rows, "complete": complete, "sizes_asked": args.sizes, "accuracy": args.accuracy,
@@ -80,7 +77,9 @@ def main(argv=None) -> int:
         wall = time.perf_counter() - t0
         ok = [r for r in out if r["status"] == "ok"]
         P = [r["P_max_nN"] for r in ok]
-        rows.append({"B": B, "wall_s": wall, "per_variant_s": wall / B, "failed": B - len(ok),
+        first = rows[0]["per_variant_s"] if rows else wall / B
+        rows.append({"B": B, "wall_s": wall, "per_variant_s": wall / B, "per_variant_over_first": wall / B / first,
+                     "failed": B - len(ok),
                      "reasons": sorted({r["reason"][:200] for r in out if r["status"] != "ok"}),
                      "P_max_nN_min": min(P, default=None), "P_max_nN_max": max(P, default=None)})
         print(f"B={B:4d}: {wall:8.1f} s, {wall / B:7.2f} s per variant, {B - len(ok)} failed"
