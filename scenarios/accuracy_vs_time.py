@@ -1,8 +1,9 @@
 #!/usr/bin/env python
 """What accuracy costs in time: the spatula pull-off (approach, B, pull through the maximum and the
 jump-off to release) for one setting at a time around the default, against the finest Newton
-reference (on the finest mesh, every step relaxed to 1e-4 and then solved by Newton with the exact
-tangent of the same residual; relaxation where Newton fails, e.g. next to a jump).
+reference (on the finest mesh, by the route of the `reference` preset: Newton with the exact
+tangent of the same residual, from the implicit pseudo-time relaxation's state where Newton alone
+fails; explicit relaxation where Newton fails, e.g. next to a jump).
 
 Sweeps: pad mesh (--meshes), relaxation tolerance (--tols, at 300 pad elements), relaxation
 variant (kinetic / viscous / FIRE), Newton on each mesh, and float32 where it is offered (its
@@ -107,7 +108,10 @@ def main(argv=None) -> int:
         ap.error(f"--device: {err}")
     ref_mesh = args.reference_mesh or max(args.meshes)
     base = {"solver": "relax", "method": "viscous", "tol": 1e-6, "dtype": "float64"}
-    plan = [dict(base, family="reference", solver="newton", n_pad=ref_mesh)]
+    # the reference solves by the `reference` preset's route on the reference mesh: Newton with the strict
+    # explicit relaxation alone at a first touch stops as "too slow" there (docs/accuracy.md)
+    from warpgecko.solvers.route import route_settings
+    plan = [dict(base, family="reference", **route_settings(spatula_preset("reference")), n_pad=ref_mesh)]
     plan += [dict(base, family="mesh", n_pad=n) for n in args.meshes]
     plan += [dict(base, family="newton", solver="newton", n_pad=n) for n in (args.newton_meshes or args.meshes)
              if n != ref_mesh]
@@ -240,7 +244,8 @@ def plot(rows, path, device):
         ax.set_ylabel("relative error in P_max")
         ax.set_title(what, fontsize=10)
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8)
+        if ax.get_legend_handles_labels()[0]:  # a sweep of the reference alone has no rows to label
+            ax.legend(fontsize=8)
     fig.suptitle("spatula pull-off: accuracy against time (labels: pad elements, tolerance, variant, preset)")
     fig.tight_layout()
     fig.savefig(path, dpi=130)

@@ -14,6 +14,7 @@
 # spatula: the spatula curve on the GPU, relaxation alone and the Newton route, fast and default
 # seta:    the stiff and the soft seta on the GPU (tip law from docs/results/spatula_paper_300)
 # batch:   the batched spatula pull-off (bench_spatula_batch.py), B = SIZES (default 1,16,256), fast preset
+# accuracy: the accuracy sweep's reference, float32 and the three presets on the GPU
 set -uo pipefail
 stage=${1:?stage: mini, agree, core, bench, spatula, seta, batch or accuracy}
 sizes=${2:-1,16,256}
@@ -81,7 +82,8 @@ case $stage in
   batch)
     part 560 bench_batch_gpu python3 scenarios/bench_spatula_batch.py --out "$keep/bench_batch_gpu" --sizes "$sizes" \
       --device cuda --quiet ;;
-  accuracy)
-    part 560 accuracy python3 scenarios/accuracy_vs_time.py --out "$keep/accuracy" --device cuda --quiet ;;
+  accuracy)  # the README's preset rows and float32 (the whole sweep's relaxation-alone families outlast a call)
+    part 560 accuracy python3 scenarios/accuracy_vs_time.py --out "$keep/accuracy" --device cuda \
+      --families float32,preset --quiet ;;
   *) echo "unknown stage $stage" >&2; exit 2 ;;
 esac

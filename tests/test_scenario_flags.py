@@ -284,6 +284,31 @@ def test_an_interrupted_accuracy_sweep_keeps_the_runs_it_finished(tmp_path, monk
     assert got["complete"] and len(got["rows"]) == 4 and (out / "accuracy_vs_time.png").exists()
 
 
+def test_the_accuracy_sweep_solves_its_reference_by_the_reference_presets_route(tmp_path, monkeypatch):
+    """The sweep's reference runs the `reference` preset's route (Newton, the implicit pseudo-time
+    relaxation where Newton alone fails) on the finest mesh: Newton with the strict explicit
+    relaxation alone stops as "too slow" at the 600-element mesh's first touch (docs/accuracy.md;
+    the GPU lease of 2026-12-24 met it through the script's defaults)."""
+    from warpgecko.gecko.presets import spatula_preset
+    from warpgecko.io.cli import run
+    from warpgecko.solvers.route import route_settings
+
+    mod = script("accuracy_vs_time.py")
+    seen = []
+
+    def stand_in(setting, device, du, progress):
+        seen.append(setting)
+        return dict(setting, n_shaft=35, device=device, du_nm=du, ok=True, P_max_nN=8.0, u_jump_off_nm=184.0,
+                    u_at_P_max_nm=158.0, H_sp_nm=670.0, iterations=1, solves=1, message="", wall_s=0.1)
+
+    monkeypatch.setattr(mod, "run_one", stand_in)
+    argv = ["--out", str(tmp_path / "a"), "--meshes", "75,150", "--families", "", "--presets", "", "--device", "cpu",
+            "--quiet"]
+    assert run(mod.main, argv) == 0 and len(seen) == 1
+    assert seen[0]["family"] == "reference" and seen[0]["n_pad"] == 150
+    assert route_settings(seen[0]) == route_settings(spatula_preset("reference"))
+
+
 def test_an_interrupted_relaxation_benchmark_keeps_what_it_measured(tmp_path, monkeypatch, capsys):
     """bench_relaxation.py writes after every measurement: Ctrl-C in the first time-to-equilibrium
     solve leaves Newton's rows, marked incomplete, and no plot."""
