@@ -1,12 +1,16 @@
 #!/usr/bin/env python
 """Per-variant wall time of the batched spatula pull-off against the batch size B (issue 11).
 
-For each B in --sizes, ``spatula_batch.run_batch`` runs B variants of the paper's spatula (A_H and
-E drawn lognormally with a 5 % coefficient of variation, --seed) on the --accuracy preset with the
-given overrides; the wall time of the batch divided by B is the per-variant time (goal on the CPU:
-at B = 64 at most half of the B = 1 time). Also reported: how many copies failed, and the batch's
-P_max range. Writes DIR/bench_spatula_batch.json after every size (``complete`` false until the
-last: an interrupted run keeps the sizes it finished) and prints a table.
+For each B in --sizes, ``spatula_batch.run_batch`` runs the first B variants of the paper's spatula
+(A_H and E drawn lognormally with a 5 % coefficient of variation, --seed; variant i is the same for
+every B) on the --accuracy preset with the given overrides; the wall time of the batch divided by B
+is the per-variant time (goal on the CPU: at B = 64 at most half of the B = 1 time). Variants differ
+in how hard their pull-offs are, so first the first --singles variants run alone, one at a time:
+each size's row compares its per-variant time with their mean single-run time
+(``over_singles``; below 1 the batch is worth it) and checks that its copies of those variants give
+their single runs' P_max bit for bit (``singles_match``). Also reported: how many copies failed,
+and the batch's P_max range. Writes DIR/bench_spatula_batch.json after every run (``complete``
+false until the last: an interrupted run keeps what it finished) and prints a table.
 
     python scenarios/bench_spatula_batch.py --out out/bench_batch --sizes 1,4,16,64
 """
@@ -33,6 +37,8 @@ def parser():
     ap.add_argument("--cv", type=positive(float, "--cv", zero_ok=True), default=0.05,
                     help="coefficient of variation of A_H and E among the variants")
     ap.add_argument("--seed", type=int, default=1, help="seed of the variants")
+    ap.add_argument("--singles", type=positive(int, "--singles", zero_ok=True), default=4,
+                    help="how many of the first variants also run alone, to compare the batches with (0: none)")
     return ap
 
 
@@ -42,8 +48,8 @@ def variants(n: int, cv: float, seed: int):
     rng = np.random.default_rng(seed)
     s = np.sqrt(np.log1p(cv * cv))
     base = SpatulaParams()
-    draw = lambda mean: mean * np.exp(rng.normal(-0.5 * s * s, s, n))  # noqa: E731 lognormal, mean kept
-    return [base.with_(A_H=float(a), E=float(e)) for a, e in zip(draw(base.A_H), draw(base.E))]
+    z = np.exp(rng.normal(-0.5 * s * s, s, (n, 2)))  # lognormal, mean kept; row i is variant i for every n
+    return [base.with_(A_H=float(base.A_H * a), E=float(base.E * e)) for a, e in z]
 
 
 def main(argv=None) -> int:
@@ -61,29 +67,49 @@ def main(argv=None) -> int:
     over = {k: v for k, v in (("n_pad", args.n_pad), ("n_shaft", args.n_shaft), ("du", args.du)) if v is not None}
     run_batch(variants(1, args.cv, args.seed), args.accuracy, device=device, progress=False,
               **dict(over, n_pad=over.get("n_pad", 20), n_shaft=over.get("n_shaft", 4), du=50.0))  # compile
-    rows = []
+    rows, singles = [], []
 
     def write(complete: bool) -> None:
-        """The rows so far (each finished size is kept should a later one be interrupted or fail)."""
+        """What ran so far (each finished run is kept should a later one be interrupted or fail)."""
         with staged_output(args.out, "scenarios/bench_spatula_batch.py") as tmp:
             write_json(tmp / "bench_spatula_batch.json",
-                       {"rows": rows, "complete": complete, "sizes_asked": args.sizes, "accuracy": args.accuracy,
-                        "overrides": over, "cv": args.cv, "seed": args.seed, "environment": environment(str(device))})
+                       {"rows": rows, "singles": singles, "complete": complete, "sizes_asked": args.sizes,
+                        "accuracy": args.accuracy, "overrides": over, "cv": args.cv, "seed": args.seed,
+                        "environment": environment(str(device))})
 
-    for i, B in enumerate(args.sizes):
-        ps = variants(B, args.cv, args.seed)
+    def timed(ps):
         t0 = time.perf_counter()
         out = run_batch(ps, args.accuracy, device=device, progress=not args.quiet, **over)
-        wall = time.perf_counter() - t0
+        return out, time.perf_counter() - t0
+
+    for i, p in enumerate(variants(args.singles, args.cv, args.seed)):
+        (one,), wall = timed([p])
+        singles.append({"variant": i, "wall_s": wall, "status": one["status"], "reason": one["reason"][:200],
+                        "P_max_nN": one.get("P_max_nN")})
+        print(f"variant {i} alone: {wall:8.1f} s" + (f", P_max {one['P_max_nN']:.4f} nN" if "P_max_nN" in one
+                                                      else f", failed: {one['reason'][:120]}"), flush=True)
+        write(complete=False)
+    single_mean = float(np.mean([r["wall_s"] for r in singles])) if singles else None
+    for i, B in enumerate(args.sizes):
+        out, wall = timed(variants(B, args.cv, args.seed))
         ok = [r for r in out if r["status"] == "ok"]
         P = [r["P_max_nN"] for r in ok]
         first = rows[0]["per_variant_s"] if rows else wall / B
+        both = singles[:B]
         rows.append({"B": B, "wall_s": wall, "per_variant_s": wall / B, "per_variant_over_first": wall / B / first,
+                     "over_singles": wall / B / single_mean if single_mean else None,
+                     "singles_compared": len(both),
+                     "singles_match": all(r.get("P_max_nN") == s["P_max_nN"] for r, s in zip(out, both)) if both
+                     else None,
                      "failed": B - len(ok),
                      "reasons": sorted({r["reason"][:200] for r in out if r["status"] != "ok"}),
                      "P_max_nN_min": min(P, default=None), "P_max_nN_max": max(P, default=None)})
+        row = rows[-1]
         print(f"B={B:4d}: {wall:8.1f} s, {wall / B:7.2f} s per variant, {B - len(ok)} failed"
-              + (f", P_max {min(P):.4f} .. {max(P):.4f} nN" if P else ""), flush=True)
+              + (f", P_max {min(P):.4f} .. {max(P):.4f} nN" if P else "")
+              + (f"; {row['over_singles']:.2f}x the mean single run, the first {len(both)} "
+                 f"{'equal to' if row['singles_match'] else 'DIFFERENT from'} their single runs" if both else ""),
+              flush=True)
         write(complete=i == len(args.sizes) - 1)
     return 0
 

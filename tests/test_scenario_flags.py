@@ -70,7 +70,7 @@ BAD = {
                          ["--n-pad", "0"], ["--du", "-1"]],
     "pyelastica_reference.py": [["--elements", "0"], ["--load", "-1"], ["--tol", "0"], ["--max-wall-s", "nan"]],
     "bench_spatula_batch.py": [["--sizes", "1,0"], ["--accuracy", "perfect"], ["--n-pad", "0"], ["--du", "-1"],
-                               ["--cv", "-0.1"], ["--device", "tpu"]],
+                               ["--cv", "-0.1"], ["--singles", "-1"], ["--device", "tpu"]],
 }
 CASES = [(s, flag) for s, flags in BAD.items() for flag in flags]
 
@@ -242,12 +242,44 @@ def test_an_interrupted_batch_benchmark_keeps_the_sizes_it_finished(tmp_path, mo
 
     monkeypatch.setattr(spatula_batch, "run_batch", stand_in)
     out = tmp_path / "b"
-    rc = run(script("bench_spatula_batch.py").main, ["--out", str(out), "--sizes", "1,2", "--device", "cpu", "--quiet"])
+    rc = run(script("bench_spatula_batch.py").main, ["--out", str(out), "--sizes", "1,2", "--singles", "0", "--device",
+                                                     "cpu", "--quiet"])
     assert rc == 130 and calls == [1, 1, 2]
     assert capsys.readouterr().err.strip().splitlines()[-1] == "interrupted; unfinished results not written"
     got = json.loads((out / "bench_spatula_batch.json").read_text())
     assert not got["complete"] and got["sizes_asked"] == [1, 2]
     assert [r["B"] for r in got["rows"]] == [1] and got["rows"][0]["P_max_nN_max"] == 8.0
+
+
+def test_the_batch_benchmark_compares_its_batches_with_the_same_variants_run_alone(tmp_path, monkeypatch, capsys):
+    """bench_spatula_batch.py runs the first --singles variants alone, then each batch of the first B
+    variants (variant i the same for every B): each row gives its per-variant time over the singles'
+    mean and whether its copies of those variants equal their single runs (a stand-in pull-off whose
+    P_max is a function of the variant's parameters, perturbed in batches where told to)."""
+    import warpgecko.gecko.spatula_batch as spatula_batch
+    from warpgecko.io.cli import run
+
+    mod = script("bench_spatula_batch.py")
+    assert mod.variants(2, 0.05, 1) == mod.variants(5, 0.05, 1)[:2]
+    calls = []
+
+    def stand_in(params, accuracy, **kw):
+        calls.append(len(params))
+        off = drift if len(params) > 1 else 0.0
+        return [{"status": "ok", "P_max_nN": p.A_H / p.E + off, "reason": ""} for p in params]
+
+    monkeypatch.setattr(spatula_batch, "run_batch", stand_in)
+    for drift, match in ((0.0, True), (1e-12, False)):
+        calls.clear()
+        out = tmp_path / f"b{drift}"
+        argv = ["--out", str(out), "--sizes", "1,3", "--singles", "2", "--device", "cpu", "--quiet"]
+        assert run(mod.main, argv) == 0 and calls == [1, 1, 1, 1, 3]  # compile, two singles, B = 1, B = 3
+        got = json.loads((out / "bench_spatula_batch.json").read_text())
+        assert got["complete"] and [s["variant"] for s in got["singles"]] == [0, 1]
+        assert [(r["B"], r["singles_compared"], r["singles_match"]) for r in got["rows"]] == [(1, 1, True), (3, 2, match)]
+        mean = (got["singles"][0]["wall_s"] + got["singles"][1]["wall_s"]) / 2
+        assert got["rows"][1]["over_singles"] == pytest.approx(got["rows"][1]["per_variant_s"] / mean)
+        assert ("DIFFERENT from" in capsys.readouterr().out) is not match
 
 
 def test_an_interrupted_accuracy_sweep_keeps_the_runs_it_finished(tmp_path, monkeypatch, capsys):
