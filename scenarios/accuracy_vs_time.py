@@ -244,8 +244,11 @@ def plot(rows, path, device):
         ax.set_ylabel("relative error in P_max")
         ax.set_title(what, fontsize=10)
         ax.grid(alpha=0.3, which="both")
-        if ax.get_legend_handles_labels()[0]:  # a sweep of the reference alone has no rows to label
+        if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8)
+        else:  # e.g. the presets alone: none has a Newton run on its own mesh to compare with
+            ax.text(0.5, 0.5, "no run of this sweep has this comparison", transform=ax.transAxes, ha="center",
+                    va="center", color="0.4")
     fig.suptitle("spatula pull-off: accuracy against time (labels: pad elements, tolerance, variant, preset)")
     fig.tight_layout()
     fig.savefig(path, dpi=130)

@@ -8,9 +8,11 @@ is the per-variant time (goal on the CPU: at B = 64 at most half of the B = 1 ti
 in how hard their pull-offs are, so first the first --singles variants run alone, one at a time:
 each size's row compares its per-variant time with their mean single-run time
 (``over_singles``; below 1 the batch is worth it) and checks that its copies of those variants give
-their single runs' P_max bit for bit (``singles_match``). Also reported: how many copies failed,
-and the batch's P_max range. Writes DIR/bench_spatula_batch.json after every run (``complete``
-false until the last: an interrupted run keeps what it finished) and prints a table.
+their single runs' P_max bit for bit and took as many solver iterations (``singles_match``). Also
+reported: how many copies failed, the batch's P_max range and the iterations (relaxation
+iterations, implicit steps and Newton iterations) of all its copies. Writes
+DIR/bench_spatula_batch.json after every run (``complete`` false until the last: an interrupted run
+keeps what it finished) and prints a table.
 
     python scenarios/bench_spatula_batch.py --out out/bench_batch --sizes 1,4,16,64
 """
@@ -65,8 +67,9 @@ def main(argv=None) -> int:
 
     device = resolve_device(args.device)
     over = {k: v for k, v in (("n_pad", args.n_pad), ("n_shaft", args.n_shaft), ("du", args.du)) if v is not None}
-    run_batch(variants(1, args.cv, args.seed), args.accuracy, device=device, progress=False,
-              **dict(over, n_pad=over.get("n_pad", 20), n_shaft=over.get("n_shaft", 4), du=50.0))  # compile
+    # untimed: variant 0's whole pull-off loads every kernel module and cache the timed runs use (a
+    # coarse pull-off does not reach all of them: the first timed run was slower, docs/benchmarks.md)
+    run_batch(variants(1, args.cv, args.seed), args.accuracy, device=device, progress=False, **over)
     rows, singles = [], []
 
     def write(complete: bool) -> None:
@@ -85,7 +88,7 @@ def main(argv=None) -> int:
     for i, p in enumerate(variants(args.singles, args.cv, args.seed)):
         (one,), wall = timed([p])
         singles.append({"variant": i, "wall_s": wall, "status": one["status"], "reason": one["reason"][:200],
-                        "P_max_nN": one.get("P_max_nN")})
+                        "P_max_nN": one.get("P_max_nN"), "iterations": one.get("iterations_total")})
         print(f"variant {i} alone: {wall:8.1f} s" + (f", P_max {one['P_max_nN']:.4f} nN" if "P_max_nN" in one
                                                       else f", failed: {one['reason'][:120]}"), flush=True)
         write(complete=False)
@@ -99,8 +102,10 @@ def main(argv=None) -> int:
         rows.append({"B": B, "wall_s": wall, "per_variant_s": wall / B, "per_variant_over_first": wall / B / first,
                      "over_singles": wall / B / single_mean if single_mean else None,
                      "singles_compared": len(both),
-                     "singles_match": all(r.get("P_max_nN") == s["P_max_nN"] for r, s in zip(out, both)) if both
-                     else None,
+                     "singles_match": all((r.get("P_max_nN"), r.get("iterations_total"))
+                                          == (s["P_max_nN"], s["iterations"]) for r, s in zip(out, both))
+                     if both else None,
+                     "iterations_sum": sum(r["iterations_total"] for r in ok),
                      "failed": B - len(ok),
                      "reasons": sorted({r["reason"][:200] for r in out if r["status"] != "ok"}),
                      "P_max_nN_min": min(P, default=None), "P_max_nN_max": max(P, default=None)})

@@ -236,9 +236,9 @@ def test_an_interrupted_batch_benchmark_keeps_the_sizes_it_finished(tmp_path, mo
 
     def stand_in(params, accuracy, **kw):
         calls.append(len(params))
-        if len(calls) == 3:  # the compile run, B = 1, then B = 2 is interrupted
+        if len(calls) == 3:  # the warm-up run, B = 1, then B = 2 is interrupted
             raise KeyboardInterrupt
-        return [{"status": "ok", "P_max_nN": 8.0 + i, "reason": ""} for i in range(len(params))]
+        return [{"status": "ok", "P_max_nN": 8.0 + i, "iterations_total": 1, "reason": ""} for i in range(len(params))]
 
     monkeypatch.setattr(spatula_batch, "run_batch", stand_in)
     out = tmp_path / "b"
@@ -266,19 +266,21 @@ def test_the_batch_benchmark_compares_its_batches_with_the_same_variants_run_alo
     def stand_in(params, accuracy, **kw):
         calls.append(len(params))
         off = drift if len(params) > 1 else 0.0
-        return [{"status": "ok", "P_max_nN": p.A_H / p.E + off, "reason": ""} for p in params]
+        return [{"status": "ok", "P_max_nN": p.A_H / p.E + off, "iterations_total": 7, "reason": ""} for p in params]
 
     monkeypatch.setattr(spatula_batch, "run_batch", stand_in)
     for drift, match in ((0.0, True), (1e-12, False)):
         calls.clear()
         out = tmp_path / f"b{drift}"
         argv = ["--out", str(out), "--sizes", "1,3", "--singles", "2", "--device", "cpu", "--quiet"]
-        assert run(mod.main, argv) == 0 and calls == [1, 1, 1, 1, 3]  # compile, two singles, B = 1, B = 3
+        assert run(mod.main, argv) == 0 and calls == [1, 1, 1, 1, 3]  # warm-up, two singles, B = 1, B = 3
         got = json.loads((out / "bench_spatula_batch.json").read_text())
         assert got["complete"] and [s["variant"] for s in got["singles"]] == [0, 1]
-        assert [(r["B"], r["singles_compared"], r["singles_match"]) for r in got["rows"]] == [(1, 1, True), (3, 2, match)]
+        got_rows = [(r["B"], r["singles_compared"], r["singles_match"]) for r in got["rows"]]
+        assert got_rows == [(1, 1, True), (3, 2, match)]
         mean = (got["singles"][0]["wall_s"] + got["singles"][1]["wall_s"]) / 2
         assert got["rows"][1]["over_singles"] == pytest.approx(got["rows"][1]["per_variant_s"] / mean)
+        assert got["rows"][1]["iterations_sum"] == 21
         assert ("DIFFERENT from" in capsys.readouterr().out) is not match
 
 
