@@ -8,9 +8,12 @@ is the per-variant time (goal on the CPU: at B = 64 at most half of the B = 1 ti
 in how hard their pull-offs are, so first the first --singles variants run alone, one at a time:
 each size's row compares its per-variant time with their mean single-run time
 (``over_singles``; below 1 the batch is worth it) and checks that its copies of those variants give
-their single runs' P_max bit for bit and took as many solver iterations (``singles_match``). Also
-reported: how many copies failed, the batch's P_max range and the iterations (relaxation
-iterations, implicit steps and Newton iterations) of all its copies. Writes
+their single runs' P_max bit for bit and took as many solver iterations (``singles_match``; on a
+GPU the block reductions sum a copy's DOFs in an order that depends on where it lies in the batch,
+so expect round-off: ``singles_P_max_rel_diff`` is the largest relative difference). Also
+reported: how many copies failed, the batch's P_max range and the iterations of its copies' recorded
+equilibria (relaxation iterations, implicit steps, Newton iterations; the solves of a jump's
+bisection that did not converge are not counted). Writes
 DIR/bench_spatula_batch.json after every run (``complete`` false until the last: an interrupted run
 keeps what it finished) and prints a table.
 
@@ -105,16 +108,21 @@ def main(argv=None) -> int:
                      "singles_match": all((r.get("P_max_nN"), r.get("iterations_total"))
                                           == (s["P_max_nN"], s["iterations"]) for r, s in zip(out, both))
                      if both else None,
+                     "singles_P_max_rel_diff": max((abs(r["P_max_nN"] / s["P_max_nN"] - 1.0) for r, s in zip(out, both)
+                                                    if r.get("P_max_nN") and s["P_max_nN"]), default=None),
                      "iterations_sum": sum(r["iterations_total"] for r in ok),
                      "failed": B - len(ok),
                      "reasons": sorted({r["reason"][:200] for r in out if r["status"] != "ok"}),
                      "P_max_nN_min": min(P, default=None), "P_max_nN_max": max(P, default=None)})
         row = rows[-1]
-        print(f"B={B:4d}: {wall:8.1f} s, {wall / B:7.2f} s per variant, {B - len(ok)} failed"
-              + (f", P_max {min(P):.4f} .. {max(P):.4f} nN" if P else "")
-              + (f"; {row['over_singles']:.2f}x the mean single run, the first {len(both)} "
-                 f"{'equal to' if row['singles_match'] else 'DIFFERENT from'} their single runs" if both else ""),
-              flush=True)
+        line = f"B={B:4d}: {wall:8.1f} s, {wall / B:7.2f} s per variant, {B - len(ok)} failed"
+        line += f", P_max {min(P):.4f} .. {max(P):.4f} nN" if P else ""
+        if both:
+            diff = row["singles_P_max_rel_diff"]
+            line += f"; {row['over_singles']:.2f}x the mean single run, the first {len(both)} " + (
+                "equal to their single runs" if row["singles_match"] else "DIFFERENT from their single runs"
+                + (f" (P_max to {diff:.1e})" if diff is not None else ""))
+        print(line, flush=True)
         write(complete=i == len(args.sizes) - 1)
     return 0
 

@@ -282,6 +282,8 @@ def test_the_batch_benchmark_compares_its_batches_with_the_same_variants_run_alo
         assert got["rows"][1]["over_singles"] == pytest.approx(got["rows"][1]["per_variant_s"] / mean)
         assert got["rows"][1]["iterations_sum"] == 21
         assert ("DIFFERENT from" in capsys.readouterr().out) is not match
+        assert got["rows"][1]["singles_P_max_rel_diff"] == pytest.approx(
+            max(drift / (p.A_H / p.E) for p in mod.variants(2, 0.05, 1)), rel=1e-3, abs=1e-300)
 
 
 def test_an_interrupted_accuracy_sweep_keeps_the_runs_it_finished(tmp_path, monkeypatch, capsys):
