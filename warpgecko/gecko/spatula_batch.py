@@ -6,8 +6,9 @@ Each copy runs its own protocol (``spatula_pulloff.CopyProtocol``: its own stage
 displacement, attraction switch, jumps found and bisected on its own), and ``spatula_pulloff.drive``
 gathers the copies' requests of a round into one call of the solver route with per-copy
 convergence (``copies`` mask; ``Newton`` and ``Relaxation`` solve each copy on its own), so a copy's
-results do not depend on the others, and a copy whose solve fails ends with its reason while the
-others finish.
+results do not depend on the others (on the CPU bit for bit; on a GPU to round-off, since the
+relaxation's block reductions sum a copy's DOFs in an order set by its place in the batch:
+docs/benchmarks.md), and a copy whose solve fails ends with its reason while the others finish.
 
 Per copy, ``run_batch`` returns the single run's ``spatula_pulloff.summary`` (P_max in nN,
 displacements and H_sp in nm, the states A-E) with ``tip_law`` (``TipLaw.to_dict()`` of the fit to
