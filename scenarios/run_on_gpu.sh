@@ -13,11 +13,12 @@
 # bench:   the full relaxation benchmark (336 and 2000 nodes, batch 1 and 1024, three methods)
 # spatula: the spatula curve on the GPU, relaxation alone and the Newton route, fast and default
 # seta:    the stiff and the soft seta on the GPU (tip law from docs/results/spatula_paper_300)
-# batch:   the batched spatula pull-off (bench_spatula_batch.py), B = SIZES (default 1,16,256), fast preset
+# batch:   the batched spatula pull-off (bench_spatula_batch.py), B = SIZES (default 4,16: B = 64 outlasts a call
+#          on an H100), fast preset, against the first 4 variants run alone
 # accuracy: the accuracy sweep's reference, float32 and the three presets on the GPU
 set -uo pipefail
 stage=${1:?stage: mini, agree, core, bench, spatula, seta, batch or accuracy}
-sizes=${2:-1,16,256}
+sizes=${2:-4,16}
 out=${OUT:-/tmp/gpu-out}
 keep=/tmp/results
 export PYTHONPATH=/tmp/site PYTHONUNBUFFERED=1
