@@ -11,9 +11,9 @@ each size's row compares its per-variant time with their mean single-run time
 their single runs' P_max bit for bit and took as many solver iterations (``singles_match``; on a
 GPU the block reductions sum a copy's DOFs in an order that depends on where it lies in the batch,
 so expect round-off: ``singles_P_max_rel_diff`` is the largest relative difference). Also
-reported: how many copies failed, the batch's P_max range and the iterations of its copies' recorded
-equilibria (relaxation iterations, implicit steps, Newton iterations; the solves of a jump's
-bisection that did not converge are not counted). Writes
+reported: how many copies failed, the batch's P_max range and the iterations of all its copies'
+solves (relaxation iterations, implicit steps, Newton iterations; ``iterations_all_solves`` of
+``spatula_pulloff.summary``: a jump's bisection's failed solves included). Writes
 DIR/bench_spatula_batch.json after every run (``complete`` false until the last: an interrupted run
 keeps what it finished) and prints a table.
 
@@ -91,7 +91,7 @@ def main(argv=None) -> int:
     for i, p in enumerate(variants(args.singles, args.cv, args.seed)):
         (one,), wall = timed([p])
         singles.append({"variant": i, "wall_s": wall, "status": one["status"], "reason": one["reason"][:200],
-                        "P_max_nN": one.get("P_max_nN"), "iterations": one.get("iterations_total")})
+                        "P_max_nN": one.get("P_max_nN"), "iterations": one.get("iterations_all_solves")})
         print(f"variant {i} alone: {wall:8.1f} s" + (f", P_max {one['P_max_nN']:.4f} nN" if "P_max_nN" in one
                                                       else f", failed: {one['reason'][:120]}"), flush=True)
         write(complete=False)
@@ -105,12 +105,12 @@ def main(argv=None) -> int:
         rows.append({"B": B, "wall_s": wall, "per_variant_s": wall / B, "per_variant_over_first": wall / B / first,
                      "over_singles": wall / B / single_mean if single_mean else None,
                      "singles_compared": len(both),
-                     "singles_match": all((r.get("P_max_nN"), r.get("iterations_total"))
+                     "singles_match": all((r.get("P_max_nN"), r.get("iterations_all_solves"))
                                           == (s["P_max_nN"], s["iterations"]) for r, s in zip(out, both))
                      if both else None,
                      "singles_P_max_rel_diff": max((abs(r["P_max_nN"] / s["P_max_nN"] - 1.0) for r, s in zip(out, both)
                                                     if r.get("P_max_nN") and s["P_max_nN"]), default=None),
-                     "iterations_sum": sum(r["iterations_total"] for r in ok),
+                     "iterations_sum": sum(r["iterations_all_solves"] for r in ok),
                      "failed": B - len(ok),
                      "reasons": sorted({r["reason"][:200] for r in out if r["status"] != "ok"}),
                      "P_max_nN_min": min(P, default=None), "P_max_nN_max": max(P, default=None)})

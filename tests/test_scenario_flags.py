@@ -238,7 +238,7 @@ def test_an_interrupted_batch_benchmark_keeps_the_sizes_it_finished(tmp_path, mo
         calls.append(len(params))
         if len(calls) == 3:  # the warm-up run, B = 1, then B = 2 is interrupted
             raise KeyboardInterrupt
-        return [{"status": "ok", "P_max_nN": 8.0 + i, "iterations_total": 1, "reason": ""} for i in range(len(params))]
+        return [{"status": "ok", "P_max_nN": 8.0 + i, "iterations_all_solves": 1, "reason": ""} for i in range(len(params))]
 
     monkeypatch.setattr(spatula_batch, "run_batch", stand_in)
     out = tmp_path / "b"
@@ -266,7 +266,7 @@ def test_the_batch_benchmark_compares_its_batches_with_the_same_variants_run_alo
     def stand_in(params, accuracy, **kw):
         calls.append(len(params))
         off = drift if len(params) > 1 else 0.0
-        return [{"status": "ok", "P_max_nN": p.A_H / p.E + off, "iterations_total": 7, "reason": ""} for p in params]
+        return [{"status": "ok", "P_max_nN": p.A_H / p.E + off, "iterations_all_solves": 7, "reason": ""} for p in params]
 
     monkeypatch.setattr(spatula_batch, "run_batch", stand_in)
     for drift, match in ((0.0, True), (1e-12, False)):

@@ -98,6 +98,17 @@ def test_pulloff_finds_states_A_to_E(coarse_run):
     assert s["rigid_pulloff_uN"] * 1e3 > 100 * s["P_max_nN"]  # peeling: far below the rigid estimate
 
 
+def test_the_iterations_of_all_solves_include_the_bisections_failed_ones(coarse_run):
+    """``iterations_total`` counts the recorded equilibria (the CSV's rows); ``iterations_all_solves``
+    every solve asked for, so also the midpoints of a jump's bisection that jumped (their
+    relaxations stopped by the protocol) and are not recorded."""
+    out, _, s = coarse_run
+    with open(out / "spatula_pulloff.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert s["iterations_total"] == sum(int(float(r["iterations"])) for r in rows)
+    assert s["iterations_all_solves"] > s["iterations_total"]
+
+
 def test_relaxation_agrees_with_newton_on_the_stable_branches(coarse_run):
     _, _, s = coarse_run
     chk = s["newton_check"]

@@ -116,6 +116,10 @@ class PulloffResult:
     H_sp: float  # clamp height at state B, nm
     labels: dict = field(default_factory=dict)  # state letter -> row index
     wall_s: float = 0.0
+    # iterations of every solve the protocol asked for (relaxation iterations, implicit steps,
+    # Newton iterations), the solves of a jump's bisection that did not converge included; the
+    # rows' own ``iterations`` count only the recorded equilibria
+    solver_iterations: int = 0
 
     def u(self, row: Row) -> float:
         return row.z - self.z_B
@@ -539,6 +543,7 @@ def drive(spatula, solver, protocols: list[CopyProtocol], state=None, cfg: Pullo
     outcome: list = [None] * B
     gens = [proto.run(initial[c]) for c, proto in enumerate(protocols)]
     req: list = [None] * B
+    spent = np.zeros(B, dtype=np.int64)  # per copy the iterations of all its solves
 
     def advance(c, value):
         try:
@@ -551,7 +556,7 @@ def drive(spatula, solver, protocols: list[CopyProtocol], state=None, cfg: Pullo
     for c in range(B):
         advance(c, None)
     while any(r is not None for r in req):
-        answers = solve_requests(spatula, solver, req, work, ctl, cfg, batch)
+        answers = solve_requests(spatula, solver, req, work, ctl, cfg, batch, spent)
         for c, ans in enumerate(answers):
             if isinstance(ans, NotConverged):
                 gens[c].close()
@@ -560,14 +565,18 @@ def drive(spatula, solver, protocols: list[CopyProtocol], state=None, cfg: Pullo
                 advance(c, ans)
         if on_round is not None:
             on_round(int(sum(r is not None for r in req)))
+    for c, o in enumerate(outcome):
+        if isinstance(o, PulloffResult):
+            o.solver_iterations = int(spent[c])
     return outcome
 
 
-def solve_requests(spatula, solver, req: list, work, ctl, cfg: PulloffConfig, batch=None) -> list:
+def solve_requests(spatula, solver, req: list, work, ctl, cfg: PulloffConfig, batch=None, spent=None) -> list:
     """One batched solve of the copies' requests ``req`` (None: a copy not asking) from ``work``
     (the batch state, overwritten with the guesses) under ``ctl`` (set per copy): per copy its
     Row, None (a request not required that did not converge, or no request) or a NotConverged
-    naming the failed solve of a required one."""
+    naming the failed solve of a required one. ``spent`` (per copy, optional): the asking copies'
+    iterations of this solve are added to it, converged or not."""
     m = spatula.model
     B = m.n_copies
     batch = batch or _Batch(m)
@@ -597,6 +606,8 @@ def solve_requests(spatula, solver, req: list, work, ctl, cfg: PulloffConfig, ba
                        stop=stop if stops else None, stop_copies=np.isin(np.arange(B), stops),
                        **({"newton_only": alone} if alone.any() else {}))
     ok = res.copy_converged
+    if spent is not None:
+        spent[asking] += res.copy_iterations[asking] if res.copy_iterations is not None else res.iterations
     measured = measure_copies(spatula, res.state, ctl, cfg)
     states = batch.split(res.state, [c for c in np.flatnonzero(asking) if ok[c]])
     methods = res.copy_method or [res.method] * B
@@ -658,6 +669,7 @@ def summary(result: PulloffResult, spatula) -> dict:
         "quadrature": p.quadrature,
         "n_rows": len(rows),
         "iterations_total": int(sum(r.iterations for r in rows)),
+        "iterations_all_solves": result.solver_iterations,
     }
     out["states"] = {k: {"u_nm": result.u(rows[i]), "P_nN": rows[i].P} for k, i in sorted(lab.items())}
     return out
