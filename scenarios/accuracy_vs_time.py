@@ -101,6 +101,7 @@ def main(argv=None) -> int:
     from warpgecko.device import resolve_device
     from warpgecko.gecko.presets import spatula_preset
     from warpgecko.io.outputs import environment, staged_output, write_csv, write_json
+    from warpgecko.solvers.route import route_settings
 
     try:
         device = resolve_device(args.device)
@@ -110,7 +111,6 @@ def main(argv=None) -> int:
     base = {"solver": "relax", "method": "viscous", "tol": 1e-6, "dtype": "float64"}
     # the reference solves by the `reference` preset's route on the reference mesh: Newton with the strict
     # explicit relaxation alone at a first touch stops as "too slow" there (docs/accuracy.md)
-    from warpgecko.solvers.route import route_settings
     plan = [dict(base, family="reference", **route_settings(spatula_preset("reference")), n_pad=ref_mesh)]
     plan += [dict(base, family="mesh", n_pad=n) for n in args.meshes]
     plan += [dict(base, family="newton", solver="newton", n_pad=n) for n in (args.newton_meshes or args.meshes)
