@@ -607,7 +607,7 @@ def solve_requests(spatula, solver, req: list, work, ctl, cfg: PulloffConfig, ba
                        **({"newton_only": alone} if alone.any() else {}))
     ok = res.copy_converged
     if spent is not None:
-        spent[asking] += res.copy_iterations[asking] if res.copy_iterations is not None else res.iterations
+        spent[asking] += res.copy_iterations[asking]
     measured = measure_copies(spatula, res.state, ctl, cfg)
     states = batch.split(res.state, [c for c in np.flatnonzero(asking) if ok[c]])
     methods = res.copy_method or [res.method] * B
