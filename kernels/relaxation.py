@@ -14,8 +14,10 @@ copy): whether the copy moves, stops or stays (``copy_status``) and the viscous 
 factors; the stepping kernel's DOF threads read them.
 
 The stepping kernels (``kinetic_step``, ``viscous_step``, ``fire_reduce``) are launched tiled
-(``wp.launch_tiled``, ``block_dim`` threads per block, DOF ``tid = block * block_dim + lane``) and
-reduce their per-copy contributions inside each block first (``reduce_to_slots``): per block one
+(``wp.launch_tiled``, ``block_dim`` threads per block) over ``ids``, the DOFs of the copies the
+solver runs (ascending: a held copy's DOFs get no thread; thread block * block_dim + lane steps DOF
+``ids[block * block_dim + lane]``), and reduce their per-copy contributions inside each block
+first (``reduce_to_slots``): per block one
 atomic per quantity goes to the first and one to the last copy the block spans, and only copies
 lying wholly inside one block (smaller than a block) take per-DOF atomics. Per-DOF atomics onto
 one per-copy address serialize on a GPU (a float64 ``atomic_max`` is a compare-and-swap loop,
@@ -179,6 +181,15 @@ def relaxation(dtype) -> SimpleNamespace:
         return -1
 
     @wp.func
+    def dof_of(d: Dofs, ids: wp.array(dtype=wp.int32), block: int, lane: int):
+        """The DOF of a stepping thread: entry block * block_dim + lane of ``ids`` (the running
+        copies' DOFs, ascending), or one past the last DOF for a thread beyond them."""
+        k = block * wp.block_dim() + lane
+        if k < ids.shape[0]:
+            return ids[k]
+        return d.n_nodes + d.frame_copy.shape[0]
+
+    @wp.func
     def add_to_slots(s: Slots, slot: int, b: int, r: dtype, e: dtype, sums: vec4):
         """Measures (maxima, >= 0) and sums (ke, aux0, aux1, aux2) into copy b's slot; zeros are
         skipped (a slot starts at +0, so adding or taking the maximum with a zero changes nothing)."""
@@ -196,12 +207,13 @@ def relaxation(dtype) -> SimpleNamespace:
             wp.atomic_add(s.aux2, slot, b, sums[3])
 
     @wp.func
-    def reduce_to_slots(d: Dofs, s: Slots, slot: int, block: int, lane: int, b: int, r: dtype, e: dtype,
-                        sums: vec4):
+    def reduce_to_slots(d: Dofs, s: Slots, ids: wp.array(dtype=wp.int32), slot: int, block: int, lane: int, b: int,
+                        r: dtype, e: dtype, sums: vec4):
         """Per-copy reduction of one block's contributions (module docstring); every thread of the
         block calls it. b: the thread's copy, -1 where the DOF contributes nothing (past the last
-        DOF, fixed, or its copy stopped); r, e: its measures; sums: its (ke, aux0, aux1, aux2).
-        The block's first and last copies are reduced in the block (maxima and sums of their own
+        DOF, fixed, or its copy stopped); r, e: its measures; sums: its (ke, aux0, aux1, aux2);
+        ``ids``: the DOFs the launch steps (the block's are entries block * block_dim on). The
+        block's first and last copies are reduced in the block (maxima and sums of their own
         DOFs only, a copy's values never mix with another copy's), one thread adds them; a copy
         strictly between them adds its DOFs one by one. A block of one thread (the CPU) adds its
         DOF's values directly (uniform over the block, so no tile operation is skipped by part of a
@@ -210,10 +222,9 @@ def relaxation(dtype) -> SimpleNamespace:
             if b >= 0:
                 add_to_slots(s, slot, b, r, e, sums)
             return
-        n = d.n_nodes + d.frame_copy.shape[0]
         first = block * wp.block_dim()
-        lo = dof_copy(d, first)
-        hi = dof_copy(d, wp.min(first + wp.block_dim(), n) - 1)
+        lo = dof_copy(d, ids[first])
+        hi = dof_copy(d, ids[wp.min(first + wp.block_dim(), ids.shape[0]) - 1])
         in_lo = b >= 0 and b == lo
         in_hi = b >= 0 and b == hi and hi != lo
         zero = dtype(0.0)
@@ -285,7 +296,7 @@ def relaxation(dtype) -> SimpleNamespace:
         return vi + g * (h / m)
 
     @kernel
-    def kinetic_step(d: Dofs, s: Slots, slot: int, dt: dtype,
+    def kinetic_step(d: Dofs, s: Slots, ids: wp.array(dtype=wp.int32), slot: int, dt: dtype,
                      x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), f: wp.array(dtype=vec3),
                      f_const: wp.array(dtype=vec3), q: wp.array(dtype=quat), w: wp.array(dtype=vec3),
                      tau: wp.array(dtype=vec3), tau_const: wp.array(dtype=vec3)):
@@ -294,7 +305,7 @@ def relaxation(dtype) -> SimpleNamespace:
         met the tolerances is taken back to it and stops (``copy_status``). Launched tiled; every
         thread reaches the block reduction (no early return)."""
         block, lane = wp.tid()
-        tid = block * wp.block_dim() + lane
+        tid = dof_of(d, ids, block, lane)
         mine = int(-1)  # the copy this DOF's measures and kinetic energy go to
         r = dtype(0.0)
         e = dtype(0.0)
@@ -336,7 +347,7 @@ def relaxation(dtype) -> SimpleNamespace:
                     q[k] = spin(q[k], wk, dt)
                     w[k] = wk
                     ke = dtype(0.5) * m * wp.dot(wk, wk)
-        reduce_to_slots(d, s, slot, block, lane, mine, r, e, vec4(ke, dtype(0.0), dtype(0.0), dtype(0.0)))
+        reduce_to_slots(d, s, ids, slot, block, lane, mine, r, e, vec4(ke, dtype(0.0), dtype(0.0), dtype(0.0)))
 
     @wp.func
     def viscous_velocity(s: Slots, b: int, v: vec3, g: vec3, g_prev: vec3, m: dtype, dt: dtype):
@@ -348,7 +359,7 @@ def relaxation(dtype) -> SimpleNamespace:
         return v * ac[0] + g * (ac[1] / m), num, den
 
     @kernel
-    def viscous_step(d: Dofs, s: Slots, slot: int, dt: dtype,
+    def viscous_step(d: Dofs, s: Slots, ids: wp.array(dtype=wp.int32), slot: int, dt: dtype,
                      x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), f: wp.array(dtype=vec3),
                      f_const: wp.array(dtype=vec3), f_prev: wp.array(dtype=vec3),
                      q: wp.array(dtype=quat), w: wp.array(dtype=vec3), tau: wp.array(dtype=vec3),
@@ -358,7 +369,7 @@ def relaxation(dtype) -> SimpleNamespace:
         tolerances is taken back to it and stops (``copy_status``). Launched tiled; every thread
         reaches the block reduction (no early return)."""
         block, lane = wp.tid()
-        tid = block * wp.block_dim() + lane
+        tid = dof_of(d, ids, block, lane)
         mine = int(-1)  # the copy this DOF's measures and Rayleigh sums go to
         r = dtype(0.0)
         e = dtype(0.0)
@@ -399,7 +410,7 @@ def relaxation(dtype) -> SimpleNamespace:
                     tau_prev[k] = g
                     q[k] = spin(q[k], wk, dt)
                     w[k] = wk
-        reduce_to_slots(d, s, slot, block, lane, mine, r, e, vec4(dtype(0.0), num, den, dtype(0.0)))
+        reduce_to_slots(d, s, ids, slot, block, lane, mine, r, e, vec4(dtype(0.0), num, den, dtype(0.0)))
 
     # ---------------------------------------------------------------- FIRE 2.0 (Guenole et al. 2020)
     @wp.struct
@@ -417,12 +428,12 @@ def relaxation(dtype) -> SimpleNamespace:
         n_delay: int
 
     @kernel
-    def fire_reduce(d: Dofs, s: Slots, slot: int,
+    def fire_reduce(d: Dofs, s: Slots, ids: wp.array(dtype=wp.int32), slot: int,
                     v: wp.array(dtype=vec3), f: wp.array(dtype=vec3),
                     w: wp.array(dtype=vec3), tau: wp.array(dtype=vec3)):
         """Per copy: P = F.v, |F|^2/m, m|v|^2 (mass-weighted norms) and the residual. Launched tiled."""
         block, lane = wp.tid()
-        tid = block * wp.block_dim() + lane
+        tid = dof_of(d, ids, block, lane)
         mine = int(-1)
         r = dtype(0.0)
         e = dtype(0.0)
@@ -442,7 +453,7 @@ def relaxation(dtype) -> SimpleNamespace:
                 r, e = dof_measures(d, tid, g)
                 m = d.frame_mass[k]
                 sums = vec4(dtype(0.0), wp.dot(g, w[k]), wp.dot(g, g) / m, m * wp.dot(w[k], w[k]))
-        reduce_to_slots(d, s, slot, block, lane, mine, r, e, sums)
+        reduce_to_slots(d, s, ids, slot, block, lane, mine, r, e, sums)
 
     @kernel
     def fire_control(s: Slots, fs: Fire, slot: int):
@@ -486,12 +497,13 @@ def relaxation(dtype) -> SimpleNamespace:
         return not (s.res[slot, b] <= t[0] and s.disp[slot, b] <= t[1])
 
     @kernel
-    def fire_update(d: Dofs, s: Slots, slot: int, fs: Fire, x: wp.array(dtype=vec3), v: wp.array(dtype=vec3),
+    def fire_update(d: Dofs, s: Slots, ids: wp.array(dtype=wp.int32), slot: int, fs: Fire, x: wp.array(dtype=vec3),
+                    v: wp.array(dtype=vec3),
                     f: wp.array(dtype=vec3), f_const: wp.array(dtype=vec3), q: wp.array(dtype=quat),
                     w: wp.array(dtype=vec3), tau: wp.array(dtype=vec3), tau_const: wp.array(dtype=vec3)):
         """v += dt F/m; v = (1 - alpha) v + alpha |v| F/|F|; x += dt v (uphill: back up dt_old v/2, v = 0).
         A copy that stopped, or whose iterate measured in this slot met the tolerances, stays."""
-        tid = wp.tid()
+        tid = ids[wp.tid()]
         if tid < d.n_nodes:
             g = f[tid]
             f[tid] = f_const[tid]

@@ -75,14 +75,16 @@ def rod(dtype) -> SimpleNamespace:
         p: RodParams,
         live: Live,
         n_edges: int,
+        terms: wp.array(dtype=wp.int32),
         x: wp.array(dtype=vec3),
         q: wp.array(dtype=quat),
         f: wp.array(dtype=vec3),
         tau: wp.array(dtype=vec3),
     ):
-        """Adds stretch-shear (threads < n_edges) and bend-twist (the rest) forces; one launch (the
-        terms of copies held by a solver, ``live.hold``, skipped)."""
-        tid = wp.tid()
+        """Adds stretch-shear (terms < n_edges: edge tid) and bend-twist (the rest: hinge tid -
+        n_edges) forces of the ``terms`` (ascending; a thread each); one launch (the terms of copies
+        held by a solver, ``live.hold``, skipped)."""
+        tid = terms[wp.tid()]
         if tid < n_edges:
             if live.hold[topo.edge_copy[tid]] != 0:
                 return

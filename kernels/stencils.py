@@ -15,7 +15,8 @@ State and the Control, passed explicitly with every launch and never stored in `
 ``live.hold[c]``: the forces kernels skip the terms of a copy a solver holds (``Control.hold``).
 For each (shape, func, Params) this module builds
 
-* ``forces``: gathers the state, calls func and scatter-adds the forces (atomics);
+* ``forces``: gathers the state, calls func and scatter-adds the forces (atomics), one thread per
+  term of ``terms`` (the terms s to evaluate, ascending: all of them, or a solver's running copies');
 * ``local``: calls func on the state plus local perturbations d0, d1, d2 (positions added,
   rotations retracted as spatial spins) and writes W and the local forces per stencil, without
   scatter (the energies);
@@ -117,9 +118,9 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None, force_r
 
         @kernel
         def forces(topo: Topology, p: params_type, live: Live, items: wp.array(dtype=wp.int32),
-                   x: wp.array(dtype=vec3), q: wp.array(dtype=quat),
+                   terms: wp.array(dtype=wp.int32), x: wp.array(dtype=vec3), q: wp.array(dtype=quat),
                    f: wp.array(dtype=vec3), tau: wp.array(dtype=vec3)):
-            s = wp.tid()
+            s = terms[wp.tid()]
             e = items[s]
             if live.hold[topo.edge_copy[e]] != 0:
                 return
@@ -170,9 +171,9 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None, force_r
 
         @kernel
         def forces(topo: Topology, p: params_type, live: Live, items: wp.array(dtype=wp.int32),
-                   x: wp.array(dtype=vec3), q: wp.array(dtype=quat),
+                   terms: wp.array(dtype=wp.int32), x: wp.array(dtype=vec3), q: wp.array(dtype=quat),
                    f: wp.array(dtype=vec3), tau: wp.array(dtype=vec3)):
-            s = wp.tid()
+            s = terms[wp.tid()]
             h = items[s]
             if live.hold[topo.hinge_copy[h]] != 0:
                 return
@@ -217,9 +218,9 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None, force_r
 
         @kernel
         def forces(topo: Topology, p: params_type, live: Live, items: wp.array(dtype=wp.int32),
-                   x: wp.array(dtype=vec3), q: wp.array(dtype=quat),
+                   terms: wp.array(dtype=wp.int32), x: wp.array(dtype=vec3), q: wp.array(dtype=quat),
                    f: wp.array(dtype=vec3), tau: wp.array(dtype=vec3)):
-            s = wp.tid()
+            s = terms[wp.tid()]
             n = items[s]
             if live.hold[topo.node_copy[n]] != 0:
                 return

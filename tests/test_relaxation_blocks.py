@@ -2,7 +2,8 @@
 instead of one per DOF, for the GPU), run on the CPU with cooperative CPU blocks: whatever the
 block size, whether a block holds part of one copy, straddles two or holds whole copies and the
 node/frame boundary, every copy gets the same measures and sums as with one thread per block (the
-CPU's default), up to the summation order."""
+CPU's default), up to the summation order; and where the solve runs some copies only (the others
+held, their DOFs given no thread), the running copies get the slots of a solve of all copies."""
 import numpy as np
 import pytest
 import warp as wp
@@ -23,8 +24,9 @@ def cpu_blocks():
     wp.config.enable_cpu_blocks = saved
 
 
-def _slots(method, block_dim, poison=None):
-    """The ring slots after the first loop body (4 iterations, slots 1-3 filled) of a solve of the batch."""
+def _slots(method, block_dim, poison=None, copies=None):
+    """The ring slots after the first loop body (4 iterations, slots 1-3 filled) of a solve of the
+    batch (of its ``copies`` only: a boolean mask; default all)."""
     sp = build_spatula(VARIANTS, device="cpu")
     st = sp.scene.state()
     x = st.x.numpy()
@@ -43,7 +45,7 @@ def _slots(method, block_dim, poison=None):
         if not seen:
             seen.update({n: getattr(r.slots, n).numpy().copy() for n in NAMES + ("bad",)})
 
-    r.solve(st, ctl, progress=grab, max_iter=8)
+    r.solve(st, ctl, progress=grab, max_iter=8, copies=copies)
     return seen
 
 
@@ -63,3 +65,14 @@ def test_a_non_finite_copy_poisons_no_other_copy_of_its_blocks(cpu_blocks):
     assert got["bad"][1] == 1 and not got["bad"][[0, 2, 3]].any()
     for n in NAMES:
         np.testing.assert_allclose(got[n][:, [0, 2, 3]], ref[n][:, [0, 2, 3]], rtol=1e-9, atol=0, err_msg=n)
+
+
+@pytest.mark.parametrize("block_dim", [1, 7, 64])
+def test_held_copies_get_no_thread_and_change_no_running_copys_slots(cpu_blocks, block_dim):
+    ref = _slots("viscous", 1)
+    running = np.array([True, False, True, True])  # the running DOFs skip copy 1's: blocks join 0 and 2
+    got = _slots("viscous", block_dim, copies=running)
+    for n in NAMES:
+        assert not got[n][:, 1].any(), n  # the held copy has no thread: nothing reaches its slots
+        np.testing.assert_allclose(got[n][:, running], ref[n][:, running], rtol=1e-9 if block_dim > 1 else 0,
+                                   atol=0, err_msg=f"{n}, block_dim {block_dim}")

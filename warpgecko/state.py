@@ -58,12 +58,24 @@ class Control:
     ``attraction``, 1 the full law, 0 its repulsive wall only). ``Scene.control()`` makes one with
     every activation its effects declare, at their defaults. ``hold``: a solver's own per-copy
     int32 flags (None: none), set on its internal control: the copies it holds in place, whose
-    terms the stencils' forces launches skip; ``assign`` and ``copy`` leave it out."""
+    terms the stencils' forces launches skip. ``running``: a solver's own host mask of the copies
+    whose terms the forces launches run at all (None: every copy), with ``term_lists``, each
+    stencil's terms of those copies (``Stencil.terms``), which launches recorded in a graph keep
+    using: set both with ``run_only``. ``assign`` and ``copy`` leave the three out."""
 
     displacement: wp.array
     load_factor: wp.array
     activations: dict[str, wp.array] = field(default_factory=dict)
     hold: wp.array | None = None
+    running: np.ndarray | None = field(default=None, repr=False)
+    term_lists: dict = field(default_factory=dict, repr=False)
+
+    def run_only(self, copies) -> None:
+        """Forces launches under this control run the terms of ``copies`` (a boolean mask per copy)
+        only, or every term (None). The term lists of the last mask are dropped (a graph recorded
+        with them must be recorded again)."""
+        self.running = None if copies is None else np.array(copies, dtype=bool)
+        self.term_lists = {}
 
     @staticmethod
     def _per_copy(name: str, value, n: int, width: int = 0) -> np.ndarray:

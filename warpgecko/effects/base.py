@@ -21,6 +21,20 @@ import warp as wp
 from ..kernels.stencils import SHAPES, live_type, stencil_kernels
 
 
+def running_terms(control, owner, term_copy: np.ndarray, every: wp.array) -> wp.array:
+    """The terms (int32, ascending) that a forces launch of ``owner`` under ``control`` runs:
+    ``every`` one (all terms), or those whose copy (``term_copy``, per term) is among the control's
+    ``running`` copies, made once per running set and kept in ``control.term_lists``."""
+    running = None if control is None else control.running
+    if running is None:
+        return every
+    got = control.term_lists.get(id(owner))
+    if got is None:
+        got = control.term_lists[id(owner)] = wp.array(np.flatnonzero(running[term_copy]).astype(np.int32),
+                                                       dtype=wp.int32, device=every.device)
+    return got
+
+
 class Stencil:
     """Local energy terms of one shape ('edge', 'hinge', 'node') on ``items`` (edge, hinge or node
     indices), evaluated by ``func(params, live, s, ...)`` (``kernels.stencils``). ``columns``: the
@@ -33,7 +47,8 @@ class Stencil:
     ``aux``, the key of a per-term integer array of ``State.aux``, and ``activation``, the name of
     a per-copy activation of the ``Control`` (``Control.activations``; a control without it, or
     none, means the activation's default 1), and the Control's ``hold`` (copies whose terms the
-    forces launch skips)."""
+    forces launch skips). A forces launch runs the terms of the Control's ``running`` copies only
+    (``terms``; all terms where it is None)."""
 
     def __init__(self, model, shape: str, func, params, items, columns=None, aux: str | None = None,
                  activation: str | None = None, opposite=None, force_rows=None):
@@ -52,6 +67,9 @@ class Stencil:
         self._no_aux = wp.zeros(1, dtype=wp.int32, device=model.device)
         self._ones = wp.ones(model.n_copies, dtype=model.dtype, device=model.device)
         self._no_hold = wp.zeros(model.n_copies, dtype=wp.int32, device=model.device)
+        self._term_copy = model.host[f"{shape}_copy"][np.asarray(items, dtype=np.int64)] if self.n else \
+            np.zeros(0, dtype=np.int32)
+        self._all_terms = wp.array(np.arange(self.n, dtype=np.int32), dtype=wp.int32, device=model.device)
         self._live = None  # (aux, act, hold, the Live struct holding them)
 
     def live(self, state, control=None):
@@ -71,11 +89,16 @@ class Stencil:
         self._live = (aux, act, hold, lv)
         return lv
 
+    def terms(self, control=None) -> wp.array:
+        """The terms a forces launch under ``control`` runs (``running_terms``)."""
+        return running_terms(control, self, self._term_copy, self._all_terms)
+
     def launch_forces(self, state, f, tau, control=None) -> None:
-        if self.n:
-            wp.launch(self.k.forces, dim=self.n, device=self.model.device,
-                      inputs=[self.model.topology, self.params, self.live(state, control), self.items, state.x,
-                              state.q, f, tau])
+        terms = self.terms(control)
+        if terms.shape[0]:
+            wp.launch(self.k.forces, dim=terms.shape[0], device=self.model.device,
+                      inputs=[self.model.topology, self.params, self.live(state, control), self.items, terms,
+                              state.x, state.q, f, tau])
 
     # ------------------------------------------------------------------ local evaluation
     def _workspace(self):

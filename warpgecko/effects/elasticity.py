@@ -6,7 +6,7 @@ import numpy as np
 import warp as wp
 
 from ..kernels.rod import rod
-from .base import Effect, Stencil
+from .base import Effect, Stencil, running_terms
 
 
 class Elasticity(Effect):
@@ -20,12 +20,17 @@ class Elasticity(Effect):
             Stencil(model, "edge", self._rod.stretch_shear, p, np.arange(model.n_edges), opposite=(0, 1)),
             Stencil(model, "hinge", self._rod.bend_twist, p, np.arange(model.n_hinges), opposite=(0, 1)),
         ]
+        # the fused launch's terms: edges, then n_edges + hinges
+        self._term_copy = np.concatenate([model.host["edge_copy"], model.host["hinge_copy"]])
+        self._all_terms = wp.array(np.arange(len(self._term_copy), dtype=np.int32), dtype=wp.int32, device=model.device)
 
     def stencils(self) -> list[Stencil]:
         return self._stencils
 
     def apply(self, state, control, f, tau) -> None:
         m = self.model
-        wp.launch(self._rod.rod_forces, dim=m.n_edges + m.n_hinges, device=m.device,
-                  inputs=[m.topology, m.rod_params, self._stencils[0].live(state, control), m.n_edges, state.x,
-                          state.q, f, tau])
+        terms = running_terms(control, self, self._term_copy, self._all_terms)
+        if terms.shape[0]:
+            wp.launch(self._rod.rod_forces, dim=terms.shape[0], device=m.device,
+                      inputs=[m.topology, m.rod_params, self._stencils[0].live(state, control), m.n_edges, terms,
+                              state.x, state.q, f, tau])

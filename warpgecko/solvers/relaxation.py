@@ -8,9 +8,11 @@ Pseudo-dynamics M a = g(q) with fictitious masses from a Gershgorin bound of the
   (Underwood 1983),
 * ``fire``: FIRE 2.0 (Guenole et al. 2020) in the mass-weighted metric, semi-implicit Euler.
 
-The iteration loop is captured once in a Warp graph with a device-side loop condition
+The iteration loop is captured in a Warp graph with a device-side loop condition
 (``wp.capture_while``; on a GPU a CUDA conditional graph), so the host synchronizes only once per
-chunk of iterations. The stepping kernels are launched tiled, ``block_dim`` threads per block
+chunk of iterations. The loop steps and evaluates only the copies still moving at the chunk's start
+(their DOFs ``ids`` and, through ``Control.run_only``, their stencils' terms), so that a held copy of
+a batch costs the loop nothing; the graph is recorded again when that set changes. The stepping kernels are launched tiled, ``block_dim`` threads per block
 (``REDUCE_BLOCK`` on a GPU, 1 on the CPU), and reduce their per-copy measures and sums per block
 before one atomic per block and copy (``kernels.relaxation``): per-DOF atomics onto one per-copy
 address serialized on a GPU. A chunk ends after ``chunk`` iterations or when every copy meets
@@ -46,6 +48,7 @@ p is its best.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -137,6 +140,9 @@ class Relaxation:
         s.damp = wp.zeros(B, dtype=K.vec2, device=dev)
         self.slots = s
         self.ctl.hold = s.hold  # held copies' forces are skipped in the loop (zero outside it)
+        # the host's checks evaluate every copy: the same arrays, without the loop's running set
+        self._ctl_all = dataclasses.replace(self.ctl, running=None, term_lists={})
+        self._ids = None  # the DOFs of the running copies, for the loop recorded in self._graph
         fs = K.Fire()
         for name in ("dt", "alpha", "dt_old", "mix"):
             setattr(fs, name, wp.zeros(B, dtype=dtype, device=dev))
@@ -155,30 +161,46 @@ class Relaxation:
         m, K, st, dev = self.scene.model, self._k, self.st, self.scene.model.device
         for e in self._dynamic:
             e.apply(st, self.ctl, self.f, self.tau)
-        n = m.n_nodes + m.n_frames
+        ids = self._ids
+        n = ids.shape[0]
         one = m.dtype(1.0)
         bd = self.block_dim
         tiled = dict(dim=[-(-n // bd)], block_dim=bd, device=dev)  # the reductions go per block (module docstring)
         wp.launch(K.copy_start, dim=m.n_copies, device=dev,
                   inputs=[self.dofs, self.slots, slot, one, int(self.method == "viscous")])
         if self.method == "kinetic":
-            wp.launch_tiled(K.kinetic_step, **tiled, inputs=[self.dofs, self.slots, slot, one, st.x, st.v, self.f,
+            wp.launch_tiled(K.kinetic_step, **tiled, inputs=[self.dofs, self.slots, ids, slot, one, st.x, st.v, self.f,
                                                              self.f_const, st.q, st.w, self.tau, self.tau_const])
         elif self.method == "viscous":
             wp.launch_tiled(K.viscous_step, **tiled,
-                            inputs=[self.dofs, self.slots, slot, one, st.x, st.v, self.f, self.f_const, self.f_prev,
-                                    st.q, st.w, self.tau, self.tau_const, self.tau_prev])
+                            inputs=[self.dofs, self.slots, ids, slot, one, st.x, st.v, self.f, self.f_const,
+                                    self.f_prev, st.q, st.w, self.tau, self.tau_const, self.tau_prev])
         else:
-            wp.launch_tiled(K.fire_reduce, **tiled, inputs=[self.dofs, self.slots, slot, st.v, self.f, st.w, self.tau])
+            wp.launch_tiled(K.fire_reduce, **tiled,
+                            inputs=[self.dofs, self.slots, ids, slot, st.v, self.f, st.w, self.tau])
             wp.launch(K.fire_control, dim=m.n_copies, device=dev, inputs=[self.slots, self.fire, slot])
-            wp.launch(K.fire_update, dim=n, device=dev, inputs=[self.dofs, self.slots, slot, self.fire, st.x, st.v, self.f,
-                                                                 self.f_const, st.q, st.w, self.tau, self.tau_const])
+            wp.launch(K.fire_update, dim=n, device=dev, inputs=[self.dofs, self.slots, ids, slot, self.fire, st.x, st.v,
+                                                                 self.f, self.f_const, st.q, st.w, self.tau,
+                                                                 self.tau_const])
 
     def _body(self):
         for slot in range(_BODY):
             self._iteration(slot)
         wp.launch(self._k.control, dim=1, device=self.scene.model.device,
                   inputs=[self.slots, _BODY - 1, _BODY, self.chunk, self.it, self.cond])
+
+    def _run(self, running: np.ndarray) -> None:
+        """The loop steps and evaluates the copies ``running`` only (a boolean mask per copy): their
+        DOFs (``ids``) and, through the loop's control, their stencils' terms; a held copy costs
+        nothing. A new set is recorded again at the next chunk."""
+        if self._ids is not None and np.array_equal(running, self.ctl.running):
+            return
+        m = self.scene.model
+        dofs = np.concatenate([np.flatnonzero(running[m.host["node_copy"]]),
+                               m.n_nodes + np.flatnonzero(running[m.host["frame_copy"]])]).astype(np.int32)
+        self._graph = None  # its launches hold the last set's lists
+        self.ctl.run_only(running)
+        self._ids = wp.array(dofs, dtype=wp.int32, device=m.device)
 
     def _run_chunk(self):
         """Up to ``chunk`` iterations in the device loop; returns the number done."""
@@ -231,7 +253,7 @@ class Relaxation:
         """Fictitious masses m_i = safety_b/4 k_i of the copies ``mask`` from the tangent at the
         current state (k_i its Gershgorin stiffness; ``safety``: per copy); their mass factors."""
         m = self.scene.model
-        gershgorin_masses(self.scene, self.st, self._node_k, self._frame_k, 4.0, control=self.ctl)
+        gershgorin_masses(self.scene, self.st, self._node_k, self._frame_k, 4.0, control=self._ctl_all)
         factor = np.asarray(safety, dtype=float) / 4.0
         for k, mass, copy in ((self._node_k, self.dofs.node_mass, m.host["node_copy"]),
                               (self._frame_k, self.dofs.frame_mass, m.host["frame_copy"])):
@@ -245,7 +267,7 @@ class Relaxation:
 
     def _measures(self):
         """(force, displacement) measures per copy at the current state, with the current masses."""
-        f, tau = self.scene.evaluate_forces(self.st, self.ctl)
+        f, tau = self.scene.evaluate_forces(self.st, self._ctl_all)
         return convergence.evaluate(self.scene, self.dofs, f, tau)
 
     def _progress(self, force, disp) -> np.ndarray:
@@ -332,7 +354,7 @@ class Relaxation:
         self.f_const.zero_()
         self.tau_const.zero_()
         for e in self._constant:
-            e.apply(self.st, self.ctl, self.f_const, self.tau_const)
+            e.apply(self.st, self._ctl_all, self.f_const, self.tau_const)
         safety = np.full(B, self.mass_safety)
         self._masses(safety, np.ones(B, dtype=bool))
         self._reset_dynamics(np.ones(B, dtype=bool))
@@ -357,6 +379,7 @@ class Relaxation:
             if not active.any():
                 break
             self.slots.hold.assign((~active).astype(np.int32))
+            self._run(active)
             start_res = np.maximum(last, self.tol)
             before = self.slots.iters.numpy().astype(np.int64)
             self._run_chunk()

@@ -1,0 +1,73 @@
+"""A solver that runs some copies of a batch only (``Control.run_only``): the forces launches run
+those copies' terms and no other (``Stencil.terms``, the elasticity's fused launch), and give them
+the forces of a launch over every term, bit for bit; a relaxation of some copies leaves the held
+copies' positions and rotations exactly where they were."""
+import numpy as np
+import pytest
+
+from warpgecko.gecko.spatula import SpatulaParams, build_spatula
+from warpgecko.solvers.relaxation import Relaxation
+
+COARSE = SpatulaParams(n_pad=20, n_shaft=4)
+VARIANTS = [COARSE, COARSE.with_(A_H=0.14), COARSE.with_(E=4.0), COARSE.with_(alpha_sp_deg=45.0)]
+
+
+@pytest.fixture(scope="module")
+def batch():
+    sp = build_spatula(VARIANTS, device="cpu")
+    st = sp.scene.state()
+    x = st.x.numpy()
+    x += 0.01 * np.random.default_rng(3).standard_normal(x.shape)  # every term exerts a force
+    x[:, 2] -= 9.0  # the pads near the substrate: the adhesion's terms are not negligible
+    st.x.assign(x)
+    return sp, st
+
+
+def _forces(sp, st, running):
+    ctl = sp.scene.control()
+    ctl.run_only(running)
+    f, tau = sp.scene.evaluate_forces(st, ctl)
+    return f.numpy().copy(), tau.numpy().copy(), ctl
+
+
+def test_the_forces_of_running_copies_are_those_of_all_terms_and_held_copies_get_none(batch):
+    sp, st = batch
+    m = sp.model
+    f_all, tau_all, _ = _forces(sp, st, None)
+    running = np.array([False, True, False, True])
+    f, tau, ctl = _forces(sp, st, running)
+    on_n, on_f = running[m.host["node_copy"]], running[m.host["frame_copy"]]
+    assert np.abs(f_all[~on_n]).max() > 0 and np.abs(tau_all[~on_f]).max() > 0
+    np.testing.assert_array_equal(f[on_n], f_all[on_n])
+    np.testing.assert_array_equal(tau[on_f], tau_all[on_f])
+    assert not f[~on_n].any() and not tau[~on_f].any()
+    adhesion = sp.adhesion.stencils()[0]
+    terms = adhesion.terms(ctl).numpy()
+    assert len(terms) and np.all(running[adhesion._term_copy[terms]])
+    assert np.array_equal(terms, np.flatnonzero(running[adhesion._term_copy]))
+
+
+def test_run_only_none_runs_every_term_again(batch):
+    sp, st = batch
+    f_all, tau_all, _ = _forces(sp, st, None)
+    ctl = sp.scene.control()
+    ctl.run_only([True, False, False, False])
+    ctl.run_only(None)
+    f, tau = sp.scene.evaluate_forces(st, ctl)
+    np.testing.assert_array_equal(f.numpy(), f_all)
+    np.testing.assert_array_equal(tau.numpy(), tau_all)
+
+
+def test_a_relaxation_of_some_copies_leaves_the_held_copies_exactly_in_place(batch):
+    sp, st = batch
+    m = sp.model
+    ctl = sp.scene.control()
+    running = np.array([True, False, True, False])
+    r = Relaxation(sp.scene, tol=1e-6).solve(st, ctl, copies=running, max_iter=4000)
+    start = st.copy()
+    sp.scene.apply_constraints(start, ctl)  # the clamps hold every copy's shaft end
+    held_n, held_f = ~running[m.host["node_copy"]], ~running[m.host["frame_copy"]]
+    np.testing.assert_array_equal(r.state.x.numpy()[held_n], start.x.numpy()[held_n])
+    np.testing.assert_array_equal(r.state.q.numpy()[held_f], start.q.numpy()[held_f])
+    assert np.abs(r.state.x.numpy()[~held_n] - start.x.numpy()[~held_n]).max() > 1e-3  # the others moved
+    assert r.copy_iterations[running].min() > 0 and not r.copy_iterations[~running].any()
