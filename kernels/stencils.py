@@ -20,7 +20,7 @@ For each (shape, func, Params) this module builds
 * ``local``: calls func on the state plus local perturbations d0, d1, d2 (positions added,
   rotations retracted as spatial spins) and writes W and the local forces per stencil, without
   scatter (the energies);
-* ``stiffness``: the fused tangent. One thread per (term s, local force row r = (block, comp));
+* ``stiffness``: the fused tangent. One thread per (term s of ``terms``, local force row r = (block, comp));
   it evaluates func at the state with the perturbation of each local block b read from a zero
   array at the index of the row's destination, ``zero[3 slot[s, block nb + b] + comp]`` (times the
   block's ``keep`` factor, 0 for a column an approximate tangent drops), and outputs that force
@@ -97,12 +97,12 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None, force_r
         return vec3(wp.where(c == 0, one, zero), wp.where(c == 1, one, zero), wp.where(c == 2, one, zero))
 
     @wp.func(module=mod)
-    def row_of(tid: int):
-        """(term, local block, component) of a stiffness thread (the rows computed: all but
-        ``opposite[1]``'s, and of ``force_rows`` only)."""
-        s = tid // rows
-        k = tid - s * rows
-        return s, row_block[k], row_comp[k]
+    def row_of(terms: wp.array(dtype=wp.int32), tid: int):
+        """(term, local block, component) of a stiffness thread: row tid % rows (the rows computed:
+        all but ``opposite[1]``'s, and of ``force_rows`` only) of term ``terms[tid // rows]``."""
+        n = tid // rows
+        k = tid - n * rows
+        return terms[n], row_block[k], row_comp[k]
 
     @wp.func(module=mod)
     def perturbation(zero: wp.array(dtype=vec3), slot: wp.array2d(dtype=wp.int32), s: int, block: int, b: int,
@@ -149,9 +149,9 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None, force_r
 
         @differentiable
         def stiffness(topo: Topology, p: params_type, live: Live, items: wp.array(dtype=wp.int32),
-                      x: wp.array(dtype=vec3), q: wp.array(dtype=quat), keep: vec3,
+                      terms: wp.array(dtype=wp.int32), x: wp.array(dtype=vec3), q: wp.array(dtype=quat), keep: vec3,
                       slot: wp.array2d(dtype=wp.int32), zero: wp.array(dtype=vec3), out: wp.array(dtype=dtype)):
-            s, block, comp = row_of(wp.tid())
+            s, block, comp = row_of(terms, wp.tid())
             e = items[s]
             d0 = perturbation(zero, slot, s, block, 0, comp, keep[0])
             d1 = perturbation(zero, slot, s, block, 1, comp, keep[1])
@@ -198,9 +198,9 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None, force_r
 
         @differentiable
         def stiffness(topo: Topology, p: params_type, live: Live, items: wp.array(dtype=wp.int32),
-                      x: wp.array(dtype=vec3), q: wp.array(dtype=quat), keep: vec3,
+                      terms: wp.array(dtype=wp.int32), x: wp.array(dtype=vec3), q: wp.array(dtype=quat), keep: vec3,
                       slot: wp.array2d(dtype=wp.int32), zero: wp.array(dtype=vec3), out: wp.array(dtype=dtype)):
-            s, block, comp = row_of(wp.tid())
+            s, block, comp = row_of(terms, wp.tid())
             h = items[s]
             d0 = perturbation(zero, slot, s, block, 0, comp, keep[0])
             d1 = perturbation(zero, slot, s, block, 1, comp, keep[1])
@@ -240,9 +240,9 @@ def stencil_kernels(shape: str, func, params_type, dtype, opposite=None, force_r
 
         @differentiable
         def stiffness(topo: Topology, p: params_type, live: Live, items: wp.array(dtype=wp.int32),
-                      x: wp.array(dtype=vec3), q: wp.array(dtype=quat), keep: vec3,
+                      terms: wp.array(dtype=wp.int32), x: wp.array(dtype=vec3), q: wp.array(dtype=quat), keep: vec3,
                       slot: wp.array2d(dtype=wp.int32), zero: wp.array(dtype=vec3), out: wp.array(dtype=dtype)):
-            s, block, comp = row_of(wp.tid())
+            s, block, comp = row_of(terms, wp.tid())
             d0 = perturbation(zero, slot, s, block, 0, comp, keep[0])
             w, a = func(p, live, s, x[items[s]] + d0)
             out[wp.tid()] = wp.dot(a, unit(comp))

@@ -145,7 +145,8 @@ class Stencil:
         one adjoint launch: block (r, b) of term s goes to block ``slot[s, r nb + b]`` of ``out``
         (a vec3 array holding row c of block k at 3 k + c; ``zero``: a zero array of its size).
         The columns of blocks not in ``columns`` are left out (an effect's approximate tangent)
-        unless ``exact``."""
+        unless ``exact``. Only the terms of the control's running copies are launched (``terms``):
+        the other copies' blocks are left as they are in ``out``."""
         if not self.n:
             return
         w = self._workspace()
@@ -153,11 +154,15 @@ class Stencil:
         keep = [1.0 if (self.columns is None or exact or b in self.columns) else 0.0 for b in range(nb)]
         keep = self.model.types.vec3(*(keep + [0.0] * (3 - nb)))
         topo_adj, params_adj, live_adj = w["adj_structs"]
-        wp.launch(self.k.stiffness, dim=self.n * self.k.rows, device=self.model.device,
-                  inputs=[self.model.topology, self.params, self.live(state, control), self.items, state.x, state.q,
-                          keep, slot, zero],
+        terms = self.terms(control)
+        if not terms.shape[0]:
+            return
+        wp.launch(self.k.stiffness, dim=terms.shape[0] * self.k.rows, device=self.model.device,
+                  inputs=[self.model.topology, self.params, self.live(state, control), self.items, terms, state.x,
+                          state.q, keep, slot, zero],
                   outputs=[w["rows"]],
-                  adj_inputs=[topo_adj, params_adj, live_adj, None, None, None, self.model.types.vec3(), None, out],
+                  adj_inputs=[topo_adj, params_adj, live_adj, None, None, None, None, self.model.types.vec3(), None,
+                              out],
                   adj_outputs=[w["seed"]], adjoint=True)
 
     def local_stiffness(self, state, exact: bool = False, control=None):

@@ -242,13 +242,17 @@ class LinearSolver:
         False where its block is singular (its part of dq_f is then not a solution)."""
         return self.factor_copies(K)(rhs)
 
-    def factor_copies(self, K):
+    def factor_copies(self, K, copies=None):
         """A solver rhs -> (dq_f, ok per copy) of K_ff dq_f = rhs for several right-hand sides with
         one tangent: the tree elimination (O(n); the matrix eliminated once, then a substitution per
         right-hand side) where it applies,
         with SuperLU for the copies whose tree solve is refused; else one SuperLU factorization per
-        copy."""
+        copy. ``copies`` (a boolean mask; default all): the copies whose solutions are wanted (the
+        others' blocks of K may be left out, e.g. zero); the others get dq_f = 0 and ok False, and
+        no SuperLU runs for them."""
         B = len(self._copy_free)
+        want = np.ones(B, dtype=bool) if copies is None else np.asarray(copies, dtype=bool)
+        skip = ~want[self.free_copy]
         if self.tree is not None and self._in_layout(K):
             lus = {}
             m = self.scene.model
@@ -257,18 +261,19 @@ class LinearSolver:
 
             def tree(rhs):
                 dq, ok = self._tree_solve(blocks, rhs)
-                redo = [c for c in np.flatnonzero(~ok)]
+                redo = [c for c in np.flatnonzero(~ok & want)]
                 if redo:
                     self.fallbacks += len(redo)
                     lus.update(self._copy_lu(K, [c for c in redo if c not in lus]))
                     self._lu_solve({c: lus[c] for c in redo}, self._copy_free, rhs, dq, ok)
-                return dq, ok
+                dq[skip] = 0.0
+                return dq, ok & want
 
             return tree
-        lus = self._copy_lu(K, range(B))
+        lus = self._copy_lu(K, np.flatnonzero(want))
 
         def solve(rhs):
-            dq, ok = np.zeros(len(rhs)), np.ones(B, dtype=bool)
+            dq, ok = np.zeros(len(rhs)), want.copy()
             self._lu_solve(lus, self._copy_free, rhs, dq, ok)
             return dq, ok
 

@@ -46,6 +46,7 @@ as a linear predictor. Load stepping with adaptive steps: ``protocol.follow``.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -77,7 +78,8 @@ class Newton:
     The solvers built on Newton's linearization (``pseudo_time.PseudoTime``, ``continuation``) use
     these pieces, all per copy and on the free DOFs where they take a correction dq: ``forces``
     (the full residual g and the force measure), ``check`` (the stopping rule at a state),
-    ``factor`` (a tangent's solve), ``step_cap`` (the trust region), ``move`` (a state moved by
+    ``factor`` (a tangent's solve, of some copies), ``tangent_control`` (a control whose tangent is of
+    some copies only), ``step_cap`` (the trust region), ``move`` (a state moved by
     a dq), ``norm`` and ``correction_error`` (a dq's scaled rms and largest entry), ``finite``,
     ``split`` (a full DOF vector into node and frame rows); and the arrays ``free`` (the free
     DOFs), ``free_copies`` and ``dof_copies`` (each free or each DOF's copy), ``dof_weights``
@@ -161,11 +163,23 @@ class Newton:
         dx, dth = self.split(full)
         self._placement.apply(st, x0, q0, dx, dth, a, moving)
 
-    def factor(self, K):
+    def factor(self, K, copies=None):
         """A solver rhs -> (dq_f, ok per copy) of K_ff dq_f = rhs on the free DOFs (one tangent,
         many right-hand sides; ``solvers.linear``, each copy's block on its own); ok is False for
-        a copy whose block is singular or whose solution is not finite."""
-        return self.linear.factor_copies(K)
+        a copy whose block is singular or whose solution is not finite. ``copies``: the copies
+        whose solutions are wanted (default all; the others get dq = 0, ok False)."""
+        return self.linear.factor_copies(K, copies)
+
+    @staticmethod
+    def tangent_control(control, copies):
+        """``control`` for the tangent of the copies ``copies`` (a boolean mask) only: itself where
+        that is every copy, else a view of its arrays whose stiffness launches run those copies'
+        terms (``Control.run_only``), so that the copies that converged or failed cost nothing."""
+        if control is None or np.all(copies):
+            return control
+        view = dataclasses.replace(control, running=None, term_lists={})
+        view.run_only(copies)
+        return view
 
     def split(self, full):
         m = self.scene.model
@@ -355,9 +369,9 @@ class Newton:
             stop(active & ~self.finite(g), "non-finite residual")
             if not active.any():
                 break
-            K = stiffness(sc, st, self.exact, control) if K_start is None else K_start
+            K = stiffness(sc, st, self.exact, self.tangent_control(control, active)) if K_start is None else K_start
             K_start = None
-            solve = self.factor(K)
+            solve = self.factor(K, active)
             dq, ok = solve(g[self.free])
             if restart(active & ~ok).any():
                 g, res = self.forces(st, control)

@@ -107,10 +107,10 @@ class PseudoTime:
             if not active.any():
                 break
             if K is None:  # the tangent at the current state (reassembled after an accepted step)
-                K = stiffness(sc, st, nw.exact, control)
+                K = stiffness(sc, st, nw.exact, nw.tangent_control(control, active))
                 base = K.data.copy()
                 D = np.maximum(np.asarray(abs(K).sum(axis=1)).ravel(), np.finfo(float).tiny)
-            solve = nw.factor(self._shifted(K, base, D, dt))
+            solve = nw.factor(self._shifted(K, base, D, dt), active)
             dq, ok = solve(g[nw.free])
             tree = nw.linear.tree
             indefinite = active & (tree.inertia != 0) if tree is not None else np.zeros(B, dtype=bool)
