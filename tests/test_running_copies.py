@@ -71,3 +71,29 @@ def test_a_relaxation_of_some_copies_leaves_the_held_copies_exactly_in_place(bat
     np.testing.assert_array_equal(r.state.q.numpy()[held_f], start.q.numpy()[held_f])
     assert np.abs(r.state.x.numpy()[~held_n] - start.x.numpy()[~held_n]).max() > 1e-3  # the others moved
     assert r.copy_iterations[running].min() > 0 and not r.copy_iterations[~running].any()
+
+
+def test_the_tangent_of_some_copies_is_theirs_and_their_solve_needs_no_fallback(batch):
+    from warpgecko.solvers.newton import Newton
+    from warpgecko.solvers.tangent import stiffness
+
+    sp, st = batch
+    nw = Newton(sp.scene)
+    ctl = sp.scene.control()
+    running = np.array([True, False, False, True])
+    full = stiffness(sp.scene, st, True, ctl)
+    part = stiffness(sp.scene, st, True, nw.tangent_control(ctl, running))
+    assert nw.tangent_control(ctl, np.ones(4, dtype=bool)) is ctl  # every copy: the control itself
+    on = running[nw.dof_copies]
+    F, P = full.tocsr(), part.tocsr()
+    assert (F[on][:, on] != P[on][:, on]).nnz == 0  # the running copies' blocks, bit for bit
+    assert P[~on].nnz == 0 or not P[~on].toarray().any()  # the others' blocks left out (zero)
+    g, _ = nw.forces(st, ctl)
+    dq_all, ok_all = nw.factor(full)(g[nw.free])
+    before = nw.linear.fallbacks
+    dq, ok = nw.factor(part, running)(g[nw.free])
+    assert nw.linear.fallbacks == before  # the held copies' zero blocks are not handed to SuperLU
+    mine = running[nw.free_copies]
+    assert ok_all.all() and np.array_equal(ok, running)
+    np.testing.assert_array_equal(dq[mine], dq_all[mine])
+    assert not dq[~mine].any()
