@@ -88,3 +88,35 @@ def _umask():
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def test_a_signal_that_lands_in_a_finalizer_is_sent_again_instead_of_lost(monkeypatch):
+    """Python loses an exception raised while a ``__del__`` runs ("Exception ignored"), and a
+    SIGTERM that landed in a Warp array's finalizer let a run go on to its end: the handler sends
+    the signal again instead, and raises where no finalizer runs."""
+    import signal
+    import sys
+    import threading
+
+    from warpgecko.io import outputs
+
+    sent = []
+    monkeypatch.setattr(outputs.os, "kill", lambda pid, sig: sent.append((pid, sig)))
+    raised = []
+
+    class Dropped:
+        def __del__(self):
+            try:
+                outputs.raise_outside_finalizers(signal.SIGTERM, sys._getframe(), SystemExit(143))
+            except SystemExit:
+                raised.append(True)
+
+    Dropped()  # dropped at once: its __del__ runs the handler
+    deadline = threading.Event()
+    for _ in range(100):
+        if sent:
+            break
+        deadline.wait(outputs.RESEND_S)
+    assert not raised and sent == [(os.getpid(), signal.SIGTERM)]
+    with pytest.raises(SystemExit):
+        outputs.raise_outside_finalizers(signal.SIGTERM, sys._getframe(), SystemExit(143))

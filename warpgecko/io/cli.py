@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .outputs import check_out_dir
+from .outputs import check_out_dir, raise_outside_finalizers
 
 INTERRUPTED = "interrupted; unfinished results not written"
 
@@ -299,14 +299,21 @@ class Terminated(BaseException):
 
 
 def _terminate(signum, frame):
-    raise Terminated()
+    raise_outside_finalizers(signum, frame, Terminated())
+
+
+def _interrupt(signum, frame):
+    raise_outside_finalizers(signum, frame, KeyboardInterrupt())
 
 
 def run(main, argv=None) -> int:
     """Run a scenario's ``main(argv)``; Ctrl-C and SIGTERM end it with one line and rc 130 / 143,
     a solver that did not converge with its message and rc 1 (results are staged, so nothing is
-    written in either case)."""
+    written in either case). Neither signal is lost where it lands in a finalizer
+    (``outputs.raise_outside_finalizers``); a SIGINT that the process ignores stays ignored."""
     previous = signal.signal(signal.SIGTERM, _terminate)
+    own_int = signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    previous_int = signal.signal(signal.SIGINT, _interrupt) if own_int else None
     try:
         return main(argv)
     except KeyboardInterrupt:
@@ -323,3 +330,5 @@ def run(main, argv=None) -> int:
         return 1
     finally:
         signal.signal(signal.SIGTERM, previous)
+        if own_int:
+            signal.signal(signal.SIGINT, previous_int)

@@ -127,8 +127,28 @@ def _umask() -> int:
     return mask
 
 
+#: seconds after which a signal that landed in a finalizer is sent again (``raise_outside_finalizers``)
+RESEND_S = 0.05
+
+
+def raise_outside_finalizers(signum, frame, exc: BaseException) -> None:
+    """A signal handler's raise of ``exc`` for the signal ``signum``, which interrupted ``frame``.
+    Where that frame runs inside a finalizer (a ``__del__``, e.g. a Warp array's, called whenever an
+    array is dropped), Python would print "Exception ignored" and go on without the exception, so
+    the run would not stop: there the signal is sent again after RESEND_S instead, to land outside."""
+    f = frame
+    while f is not None:
+        if f.f_code.co_name == "__del__":
+            timer = threading.Timer(RESEND_S, os.kill, (os.getpid(), signum))
+            timer.daemon = True
+            timer.start()
+            return
+        f = f.f_back
+    raise exc
+
+
 def _terminate(signum, frame):
-    raise SystemExit(128 + signum)
+    raise_outside_finalizers(signum, frame, SystemExit(128 + signum))
 
 
 def _plain(x):
