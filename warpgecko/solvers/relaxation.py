@@ -12,7 +12,8 @@ The iteration loop is captured in a Warp graph with a device-side loop condition
 (``wp.capture_while``; on a GPU a CUDA conditional graph), so the host synchronizes only once per
 chunk of iterations. The loop steps and evaluates only the copies still moving at the chunk's start
 (their DOFs ``ids`` and, through ``Control.run_only``, their stencils' terms), so that a held copy of
-a batch costs the loop nothing; the graph is recorded again when that set changes. The stepping kernels are launched tiled, ``block_dim`` threads per block
+a batch costs the loop nothing; the graph is recorded again when that set changes. The stepping
+kernels are launched tiled, ``block_dim`` threads per block
 (``REDUCE_BLOCK`` on a GPU, 1 on the CPU), and reduce their per-copy measures and sums per block
 before one atomic per block and copy (``kernels.relaxation``): per-DOF atomics onto one per-copy
 address serialized on a GPU. A chunk ends after ``chunk`` iterations or when every copy meets
