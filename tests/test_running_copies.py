@@ -97,3 +97,19 @@ def test_the_tangent_of_some_copies_is_theirs_and_their_solve_needs_no_fallback(
     assert ok_all.all() and np.array_equal(ok, running)
     np.testing.assert_array_equal(dq[mine], dq_all[mine])
     assert not dq[~mine].any()
+
+
+def test_the_stopping_rule_of_some_copies_is_theirs(batch):
+    from warpgecko.solvers.newton import Newton
+
+    sp, st = batch
+    nw = Newton(sp.scene)
+    ctl = sp.scene.control()
+    met_all, g_all, res_all, disp_all = nw.check(st, ctl)
+    mine = np.array([False, True, True, False])
+    met, g, res, disp = nw.check(st, ctl, copies=mine)
+    np.testing.assert_array_equal(g, g_all)  # the forces and their measure: every copy's
+    np.testing.assert_array_equal(res, res_all)
+    np.testing.assert_array_equal(disp[mine], disp_all[mine])  # the displacement measure: theirs
+    assert np.array_equal(met[mine], met_all[mine])
+    assert np.all(disp[~mine] > disp_all[~mine])  # the others' stiffness was not taken

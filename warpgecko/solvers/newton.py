@@ -185,10 +185,13 @@ class Newton:
         m = self.scene.model
         return full[: 3 * m.n_nodes].reshape(-1, 3), full[3 * m.n_nodes:].reshape(-1, 3)
 
-    def check(self, st, control, tolerances=None):
+    def check(self, st, control, tolerances=None, copies=None):
         """Both residual measures at ``st``, with the Gershgorin stiffness of ``st``: (met per copy,
-        of ``tolerances`` (default Newton's own), g, force measure, displacement measure)."""
-        self._measure.refresh(st, control)
+        of ``tolerances`` (default Newton's own), g, force measure, displacement measure).
+        ``copies`` (a boolean mask; default all): the copies whose displacement measure (and so
+        ``met``) is wanted: the stiffness is taken for them only; g and the force measure are every
+        copy's."""
+        self._measure.refresh(st, control if copies is None else self.tangent_control(control, copies))
         f, tau = self.scene.evaluate_forces(st, control)
         g = np.concatenate([f.numpy().astype(np.float64).ravel(), tau.numpy().astype(np.float64).ravel()])
         res, disp = self._measure(f, tau)
@@ -458,11 +461,11 @@ class Newton:
         of ``copies``, g, res, disp) at st as left (``disp`` updated for ``copies``)."""
         ones = np.ones(self.scene.model.n_copies)
         self.move(st, x0, q0, dq, ones, copies)
-        met, g, res, d = self.check(st, control)
+        met, g, res, d = self.check(st, control, copies=copies)
         back = copies & ~met
         if back.any():
             self.move(st, x0, q0, dq, ones, copies & met)  # the others back at (x0, q0)
-            met2, g, res, d = self.check(st, control)
+            met2, g, res, d = self.check(st, control, copies=copies)
             met = np.where(back, met2, met)
         return copies & met, g, res, np.where(copies, d, disp)
 

@@ -144,7 +144,7 @@ class PseudoTime:
             K = None
             cand = accept & (res <= self.tolerances.force)
             if cand.any():
-                met, _, _, d = nw.check(st, control, self.tolerances)
+                met, _, _, d = nw.check(st, control, self.tolerances, copies=cand)
                 disp = np.where(cand, d, disp)
                 converged |= cand & met
                 active &= ~(cand & met)
