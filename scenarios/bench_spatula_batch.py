@@ -6,8 +6,8 @@ For each B in --sizes, ``spatula_batch.run_batch`` runs the first B variants of 
 every B) on the --accuracy preset with the given overrides; the wall time of the batch divided by B
 is the per-variant time (goal on the CPU: at B = 64 at most half of the B = 1 time). Variants differ
 in how hard their pull-offs are, so first the first --singles variants run alone, one at a time:
-each size's row compares its per-variant time with their mean single-run time
-(``over_singles``; below 1 the batch is worth it) and checks that its copies of those variants give
+each size's row compares its per-variant time with the mean single-run time of those of them it
+holds (the first min(B, --singles): ``over_singles``; below 1 the batch is worth it) and checks that its copies of those variants give
 their single runs' P_max bit for bit and took as many solver iterations (``singles_match``; on a
 GPU the block reductions sum a copy's DOFs in an order that depends on where it lies in the batch,
 so expect round-off: ``singles_P_max_rel_diff`` is the largest relative difference). Also
@@ -95,15 +95,14 @@ def main(argv=None) -> int:
         print(f"variant {i} alone: {wall:8.1f} s" + (f", P_max {one['P_max_nN']:.4f} nN" if "P_max_nN" in one
                                                       else f", failed: {one['reason'][:120]}"), flush=True)
         write(complete=False)
-    single_mean = float(np.mean([r["wall_s"] for r in singles])) if singles else None
     for i, B in enumerate(args.sizes):
         out, wall = timed(variants(B, args.cv, args.seed))
         ok = [r for r in out if r["status"] == "ok"]
         P = [r["P_max_nN"] for r in ok]
         first = rows[0]["per_variant_s"] if rows else wall / B
-        both = singles[:B]
+        both = singles[:B]  # the variants of this batch that also ran alone
         rows.append({"B": B, "wall_s": wall, "per_variant_s": wall / B, "per_variant_over_first": wall / B / first,
-                     "over_singles": wall / B / single_mean if single_mean else None,
+                     "over_singles": wall / B / float(np.mean([s["wall_s"] for s in both])) if both else None,
                      "singles_compared": len(both),
                      "singles_match": all((r.get("P_max_nN"), r.get("iterations_all_solves"))
                                           == (s["P_max_nN"], s["iterations"]) for r, s in zip(out, both))

@@ -280,6 +280,9 @@ def test_the_batch_benchmark_compares_its_batches_with_the_same_variants_run_alo
         assert got_rows == [(1, 1, True), (3, 2, match)]
         mean = (got["singles"][0]["wall_s"] + got["singles"][1]["wall_s"]) / 2
         assert got["rows"][1]["over_singles"] == pytest.approx(got["rows"][1]["per_variant_s"] / mean)
+        # a batch is compared with the single runs of its own variants only (B = 1: variant 0's)
+        first = got["rows"][0]
+        assert first["over_singles"] == pytest.approx(first["per_variant_s"] / got["singles"][0]["wall_s"])
         assert got["rows"][1]["iterations_sum"] == 21
         assert ("DIFFERENT from" in capsys.readouterr().out) is not match
         assert got["rows"][1]["singles_P_max_rel_diff"] == pytest.approx(
