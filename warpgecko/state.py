@@ -1,7 +1,7 @@
 """State (what a solver changes) and Control (what a loading protocol prescribes)."""
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import warp as wp
@@ -61,7 +61,8 @@ class Control:
     terms the stencils' forces launches skip. ``running``: a solver's own host mask of the copies
     whose terms the forces launches run at all (None: every copy), with ``term_lists``, each
     stencil's terms of those copies (``Stencil.terms``), which launches recorded in a graph keep
-    using: set both with ``run_only``. ``assign`` and ``copy`` leave the three out."""
+    using: set both with ``run_only`` (in place) or ``for_copies`` (a view sharing the arrays).
+    ``assign`` and ``copy`` leave the three out."""
 
     displacement: wp.array
     load_factor: wp.array
@@ -69,6 +70,13 @@ class Control:
     hold: wp.array | None = None
     running: np.ndarray | None = field(default=None, repr=False)
     term_lists: dict = field(default_factory=dict, repr=False)
+
+    def for_copies(self, copies) -> "Control":
+        """A control sharing this one's arrays (and ``hold``) whose launches run the terms of
+        ``copies`` (a boolean mask per copy) only, or every term (None); this control is unchanged."""
+        view = replace(self, running=None, term_lists={})
+        view.run_only(copies)
+        return view
 
     def run_only(self, copies) -> None:
         """Forces launches under this control run the terms of ``copies`` (a boolean mask per copy)

@@ -46,7 +46,6 @@ as a linear predictor. Load stepping with adaptive steps: ``protocol.follow``.
 """
 from __future__ import annotations
 
-import dataclasses
 import time
 
 import numpy as np
@@ -174,12 +173,8 @@ class Newton:
     def tangent_control(control, copies):
         """``control`` for the tangent of the copies ``copies`` (a boolean mask) only: itself where
         that is every copy, else a view of its arrays whose stiffness launches run those copies'
-        terms (``Control.run_only``), so that the copies that converged or failed cost nothing."""
-        if control is None or np.all(copies):
-            return control
-        view = dataclasses.replace(control, running=None, term_lists={})
-        view.run_only(copies)
-        return view
+        terms (``Control.for_copies``), so that the copies that converged or failed cost nothing."""
+        return control if control is None or np.all(copies) else control.for_copies(copies)
 
     def split(self, full):
         m = self.scene.model

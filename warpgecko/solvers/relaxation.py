@@ -49,7 +49,6 @@ p is its best.
 """
 from __future__ import annotations
 
-import dataclasses
 import time
 
 import numpy as np
@@ -142,7 +141,7 @@ class Relaxation:
         self.slots = s
         self.ctl.hold = s.hold  # held copies' forces are skipped in the loop (zero outside it)
         # the host's checks evaluate every copy: the same arrays, without the loop's running set
-        self._ctl_all = dataclasses.replace(self.ctl, running=None, term_lists={})
+        self._ctl_all = self.ctl.for_copies(None)
         self._ids = None  # the DOFs of the running copies, for the loop recorded in self._graph
         fs = K.Fire()
         for name in ("dt", "alpha", "dt_old", "mix"):
