@@ -250,7 +250,9 @@ def relaxation(dtype) -> SimpleNamespace:
     def residual_measures(d: Dofs, f: wp.array(dtype=vec3), tau: wp.array(dtype=vec3),
                           force: wp.array(dtype=dtype), disp: wp.array(dtype=dtype)):
         """Per copy the largest force and displacement measures over the free DOFs (``force``, ``disp``
-        zeroed by the caller); a non-finite force gives inf. The host's check of a state."""
+        zeroed by the caller); a non-finite force gives inf to both, a finite one over a stiffness
+        that was not taken (the floored mass of a copy left out of ``gershgorin_masses``) inf to the
+        displacement measure only. The host's check of a state."""
         tid = wp.tid()
         g = vec3()
         b = int(0)
@@ -265,8 +267,10 @@ def relaxation(dtype) -> SimpleNamespace:
             free = d.frame_free[tid - d.n_nodes]
         if free != 0:
             r, e = dof_measures(d, tid, g)
-            if not (wp.isfinite(r) and wp.isfinite(e)):
+            if not wp.isfinite(r):
                 r = dtype(wp.inf)
+                e = dtype(wp.inf)
+            elif not wp.isfinite(e):
                 e = dtype(wp.inf)
             wp.atomic_max(force, b, r)
             wp.atomic_max(disp, b, e)
@@ -548,17 +552,20 @@ def relaxation(dtype) -> SimpleNamespace:
 
     @kernel
     def masses_from_rows(node_rows: wp.array(dtype=vec3), frame_rows: wp.array(dtype=vec3),
-                         n_nodes: int, factor: dtype, floor_node: dtype, floor_frame: dtype,
-                         node_mass: wp.array(dtype=dtype), frame_mass: wp.array(dtype=dtype)):
-        """m = factor * max_c rowsum_c (factor = safety dt^2/4), floored to keep m > 0."""
+                         n_nodes: int, factor: dtype, node_copy: wp.array(dtype=wp.int32),
+                         frame_copy: wp.array(dtype=wp.int32), floor_node: wp.array(dtype=dtype),
+                         floor_frame: wp.array(dtype=dtype), node_mass: wp.array(dtype=dtype),
+                         frame_mass: wp.array(dtype=dtype)):
+        """m = factor * max_c rowsum_c (factor = safety dt^2/4), floored to keep m > 0 by the floor
+        of the DOF's copy (``floor_node``, ``floor_frame``: per copy)."""
         tid = wp.tid()
         if tid < n_nodes:
             r = node_rows[tid]
-            node_mass[tid] = wp.max(factor * wp.max(r[0], wp.max(r[1], r[2])), floor_node)
+            node_mass[tid] = wp.max(factor * wp.max(r[0], wp.max(r[1], r[2])), floor_node[node_copy[tid]])
         else:
             k = tid - n_nodes
             r = frame_rows[k]
-            frame_mass[k] = wp.max(factor * wp.max(r[0], wp.max(r[1], r[2])), floor_frame)
+            frame_mass[k] = wp.max(factor * wp.max(r[0], wp.max(r[1], r[2])), floor_frame[frame_copy[k]])
 
     return SimpleNamespace(Dofs=Dofs, Slots=Slots, Fire=Fire, vec2=vec2, residual_measures=residual_measures,
                            copy_start=copy_start, kinetic_step=kinetic_step,

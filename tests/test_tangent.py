@@ -11,11 +11,16 @@ import warp as wp
 from helpers import branched_scene, random_rotations
 from test_tip_law import DATA
 from warpgecko import so3
-from warpgecko.cantilever import cantilever
+from warpgecko.cantilever import cantilever, cantilever_network
+from warpgecko.effects.clamp import Clamp
+from warpgecko.effects.elasticity import Elasticity
 from warpgecko.gecko.seta import SetaParams
 from warpgecko.gecko.seta_pulloff import build_seta_scene
 from warpgecko.gecko.spatula import SpatulaParams, build_spatula
 from warpgecko.gecko.tip_law import TipLaw
+from warpgecko.model import Model
+from warpgecko.scene import Scene
+from warpgecko.sections import Material
 from warpgecko.solvers.tangent import gershgorin_masses, stiffness, tangent_pattern
 
 
@@ -194,6 +199,44 @@ def test_gershgorin_masses_equal_the_rowwise_sums(name):
     ref_n, ref_f = rowwise_gershgorin(scene, state)
     assert np.abs(nm.numpy() - ref_n).max() <= 1e-14 * ref_n.max()
     assert np.abs(fm.numpy() - ref_f).max() <= 1e-14 * ref_f.max()
+
+
+def _cantilevers(moduli):
+    """One model of cantilevers (8 elements, circular d = 100 nm) of Young's moduli ``moduli`` (GPa),
+    one copy each, bent a little so that every stencil is loaded."""
+    nets = [cantilever_network(8, material=Material(E, 0.2)) for E in moduli]
+    model = Model(nets)
+    scene = Scene(model, [Elasticity(model)], [Clamp(model, nodes=[0], frames=[nets[0].n_frames - 1])],
+                  force_scale=1.0, length_scale=1000.0)
+    state = model.state()
+    x = state.x.numpy()
+    x[:, 2] += 1e-4 * x[:, 0] ** 2
+    state.x.assign(x)
+    return scene, state
+
+
+def test_a_copys_masses_do_not_depend_on_the_other_copies():
+    """The masses' floor (1e-12 of the largest) is taken per copy: a soft cantilever (E 1e14 times
+    smaller than its neighbour's) gets in the batch the masses it gets alone, and so it does under a
+    control that runs only itself."""
+    E = (2.0, 2e-14)
+    scene, state = _cantilevers(E)
+    m = scene.model
+    nm, fm = wp.zeros(m.n_nodes, dtype=m.dtype), wp.zeros(m.n_frames, dtype=m.dtype)
+    gershgorin_masses(scene, state, nm, fm, safety=1.0)
+    soft = m.host["node_copy"] == 1, m.host["frame_copy"] == 1
+    one, one_state = _cantilevers(E[1:])
+    n1, f1 = wp.zeros(one.model.n_nodes, dtype=m.dtype), wp.zeros(one.model.n_frames, dtype=m.dtype)
+    gershgorin_masses(one, one_state, n1, f1, safety=1.0)
+    assert f1.numpy().max() < 1e-12 * fm.numpy()[~soft[1]].max()  # the old floor would bind
+    np.testing.assert_array_equal(nm.numpy()[soft[0]], n1.numpy())
+    np.testing.assert_array_equal(fm.numpy()[soft[1]], f1.numpy())
+    ctl = scene.control().for_copies(np.array([False, True]))
+    nm.zero_()
+    fm.zero_()
+    gershgorin_masses(scene, state, nm, fm, safety=1.0, control=ctl)
+    np.testing.assert_array_equal(nm.numpy()[soft[0]], n1.numpy())
+    np.testing.assert_array_equal(fm.numpy()[soft[1]], f1.numpy())
 
 
 @pytest.mark.parametrize("opposite", [(1, 0), (0, 3), (0,)])

@@ -15,6 +15,7 @@ import scipy.sparse as sp
 import warp as wp
 
 from ..kernels.relaxation import relaxation
+from ..per_copy import PerCopy
 
 
 class TangentPattern:
@@ -122,7 +123,9 @@ def gershgorin_masses(scene, state, node_mass, frame_mass, safety: float, dt: fl
 
     The row sums add the absolute values of each stencil term's own blocks (an upper bound of the
     assembled K's). Rotations are measured as l theta (l: the frame's length scale), which balances
-    the translation-rotation coupling terms of the row sums (see kernels.stencils.add_row_abs)."""
+    the translation-rotation coupling terms of the row sums (see kernels.stencils.add_row_abs).
+    Each mass is floored at 1e-12 of its copy's largest, so that it stays positive and a copy's
+    masses do not depend on the other copies of a batch, nor on which of them ``control`` runs."""
     m = scene.model
     t, dev = m.types, m.device
     node_rows = wp.zeros(m.n_nodes, dtype=t.vec3, device=dev)
@@ -133,11 +136,12 @@ def gershgorin_masses(scene, state, node_mass, frame_mass, safety: float, dt: fl
         wp.launch(stencil.k.add_row_abs, dim=stencil.n * 3 * len(stencil.frame_blocks), device=dev,
                   inputs=[stencil.local_stiffness(state, control=control), stencil.n, dof, fb, m.frame_length,
                           node_rows, frame_rows])
-    nr, fr = node_rows.numpy().max(initial=0.0), frame_rows.numpy().max(initial=0.0)
     factor = safety * dt * dt / 4.0
     tiny = float(np.finfo(t.np).tiny)
-    floor_n = max(factor * float(nr) * 1e-12, tiny)
-    floor_f = max(factor * float(fr) * 1e-12, tiny)
+    floors = []
+    for rows, kind in ((node_rows, "node"), (frame_rows, "frame")):
+        largest = PerCopy(m.host[f"{kind}_copy"], m.n_copies).max(rows.numpy().reshape(-1, 3).max(axis=1, initial=0.0))
+        floors.append(wp.array(np.maximum(factor * largest * 1e-12, tiny).astype(t.np), dtype=m.dtype, device=dev))
     wp.launch(relaxation(m.dtype).masses_from_rows, dim=m.n_nodes + m.n_frames, device=dev,
-              inputs=[node_rows, frame_rows, m.n_nodes, m.dtype(factor), m.dtype(floor_n), m.dtype(floor_f),
+              inputs=[node_rows, frame_rows, m.n_nodes, m.dtype(factor), m.node_copy, m.frame_copy, *floors,
                       node_mass, frame_mass])
