@@ -113,3 +113,29 @@ def test_the_stopping_rule_of_some_copies_is_theirs(batch):
     np.testing.assert_array_equal(disp[mine], disp_all[mine])  # the displacement measure: theirs
     assert np.array_equal(met[mine], met_all[mine])
     assert np.all(disp[~mine] > disp_all[~mine])  # the others' stiffness was not taken
+
+
+def test_loads_and_drag_act_on_the_running_copies_only():
+    """The point loads and the viscous drag, which are not stencils, honour the running set too: a
+    running copy gets what a launch over every copy gives it, a held copy nothing."""
+    from warpgecko.cantilever import cantilever
+    from warpgecko.effects.loads import ViscousDrag
+
+    c = cantilever(6, tip_force=(0.0, 0.0, 1.0), tip_moment=(0.0, 2.0, 0.0), copies=3, device="cpu")
+    m = c.model
+    drag = ViscousDrag(m, 0.5)
+    st = m.state()
+    st.v.assign(np.random.default_rng(5).standard_normal((m.n_nodes, 3)))
+    running = np.array([True, False, True])
+    on_n, on_f = running[m.host["node_copy"]], running[m.host["frame_copy"]]
+    for effect in [e for e in c.scene.effects if type(e).__name__ in ("PointLoad", "PointMoment")] + [drag]:
+        every, some = [], []
+        for ctl, out in ((c.scene.control(), every), (c.scene.control().for_copies(running), some)):
+            f, tau = m.state().v, m.state().w  # zero vec3 arrays of the nodes' and the frames' sizes
+            effect.apply(st, ctl, f, tau)
+            out += [f.numpy(), tau.numpy()]
+        assert np.abs(every[0][~on_n]).max() + np.abs(every[1][~on_f]).max() > 0, type(effect).__name__
+        np.testing.assert_array_equal(some[0][on_n], every[0][on_n])
+        np.testing.assert_array_equal(some[1][on_f], every[1][on_f])
+        assert not some[0][~on_n].any() and not some[1][~on_f].any(), type(effect).__name__
+
