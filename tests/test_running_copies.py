@@ -139,3 +139,18 @@ def test_loads_and_drag_act_on_the_running_copies_only():
         np.testing.assert_array_equal(some[1][on_f], every[1][on_f])
         assert not some[0][~on_n].any() and not some[1][~on_f].any(), type(effect).__name__
 
+
+def test_the_kinetic_energy_counts_the_copies_that_moved(batch):
+    """A copy stopped by its iteration limit keeps the velocity it stopped with; the relaxation's
+    kinetic-energy history counts it only while it moves: after its last chunk the history is that
+    of a solve that never ran it."""
+    sp, st = batch
+    relax = Relaxation(sp.scene, chunk=400)
+    limited = relax.solve(st, sp.scene.control(), max_iter=np.array([400, 0, 0, 0]))
+    without = relax.solve(st, sp.scene.control(), copies=np.array([False, True, True, True]))
+    assert limited.copy_reason[0].startswith("iteration limit")
+    assert np.abs(limited.state.v.numpy()[sp.model.host["node_copy"] == 0]).max() > 0  # it keeps the velocity it stopped with
+    n = min(len(limited.kinetic_energy), len(without.kinetic_energy))
+    assert n > 3
+    assert limited.kinetic_energy[1] > without.kinetic_energy[1]  # its first chunk: it moved
+    np.testing.assert_array_equal(limited.kinetic_energy[2:n], without.kinetic_energy[2:n])

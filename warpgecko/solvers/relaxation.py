@@ -242,11 +242,13 @@ class Relaxation:
         wp.copy(self.f, self.f_const)
         wp.copy(self.tau, self.tau_const)
 
-    def _kinetic_energy(self) -> float:
-        """1/2 sum m v.v + 1/2 sum J w.w with the fictitious masses (all copies)."""
-        d = self.dofs
-        v2 = np.sum(self.st.v.numpy().reshape(-1, 3) ** 2, axis=1)
-        w2 = np.sum(self.st.w.numpy().reshape(-1, 3) ** 2, axis=1)
+    def _kinetic_energy(self, copies: np.ndarray) -> float:
+        """1/2 sum m v.v + 1/2 sum J w.w with the fictitious masses, over the copies ``copies`` (a
+        boolean mask: those that moved in the last chunk; a held copy keeps the velocity it stopped
+        with, which is not motion)."""
+        d, m = self.dofs, self.scene.model
+        v2 = np.sum(self.st.v.numpy().reshape(-1, 3) ** 2, axis=1) * copies[m.host["node_copy"]]
+        w2 = np.sum(self.st.w.numpy().reshape(-1, 3) ** 2, axis=1) * copies[m.host["frame_copy"]]
         return 0.5 * float(d.node_mass.numpy() @ v2 + d.frame_mass.numpy() @ w2)
 
     def _masses(self, safety: np.ndarray, mask: np.ndarray) -> None:
@@ -405,7 +407,7 @@ class Relaxation:
                 continue
             last = np.where(good, res, last)
             history.append(float(res[good].max()))
-            kinetic.append(self._kinetic_energy())
+            kinetic.append(self._kinetic_energy(good))
             p = self._progress(res, disp)
             met = good & self.tolerances.met(res, disp)
             converged |= met

@@ -46,8 +46,8 @@ class SolveResult:
     error_estimate: Newton only: per copy the largest |K^-1 g| over the free DOFs (positions, and
         rotations x frame length) relative to L_s, of the last correction (NaN where not computed).
     history: the largest force measure over copies after each Newton iteration or relaxation chunk.
-    kinetic_energy: relaxation only: the fictitious kinetic energy (aJ per unit dt^2, summed over
-        copies) at the start and after each chunk; empty for Newton.
+    kinetic_energy: relaxation only: the fictitious kinetic energy (aJ per unit dt^2) at the start
+        and after each chunk, summed over the copies that moved in that chunk; empty for Newton.
     state: the final state; an equilibrium only if ``converged`` (per copy: ``copy_converged``).
     copy_converged, copy_iterations, copy_reason: per copy, whether it converged, its iterations and
         the reason it did not ('' where it did; ``NOT_ASKED`` for a copy the solve was not asked
