@@ -253,9 +253,11 @@ class Relaxation:
 
     def _masses(self, safety: np.ndarray, mask: np.ndarray) -> None:
         """Fictitious masses m_i = safety_b/4 k_i of the copies ``mask`` from the tangent at the
-        current state (k_i its Gershgorin stiffness; ``safety``: per copy); their mass factors."""
+        current state (k_i its Gershgorin stiffness, taken for those copies only; ``safety``: per
+        copy); their mass factors."""
         m = self.scene.model
-        gershgorin_masses(self.scene, self.st, self._node_k, self._frame_k, 4.0, control=self._ctl_all)
+        ctl = self._ctl_all if mask.all() else self.ctl.for_copies(mask)
+        gershgorin_masses(self.scene, self.st, self._node_k, self._frame_k, 4.0, control=ctl)
         factor = np.asarray(safety, dtype=float) / 4.0
         for k, mass, copy in ((self._node_k, self.dofs.node_mass, m.host["node_copy"]),
                               (self._frame_k, self.dofs.frame_mass, m.host["frame_copy"])):
