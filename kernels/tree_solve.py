@@ -248,11 +248,12 @@ def tree_solve(dtype) -> SimpleNamespace:
                     x[g] = vec3(v[3 * a], v[3 * a + 1], v[3 * a + 2])
 
     @kernel
-    def backward_error(indptr: wp.array(dtype=wp.int32), indices: wp.array(dtype=wp.int32),
-                       blocks: wp.array(dtype=vec3), x: wp.array(dtype=vec3), rhs: wp.array(dtype=vec3),
-                       free: wp.array(dtype=wp.int32), out: wp.array(dtype=dtype)):
-        """Componentwise backward error of block row g (3x3 blocks in BSR order; 0 if not free)."""
-        g = wp.tid()
+    def backward_error(rows: wp.array(dtype=wp.int32), indptr: wp.array(dtype=wp.int32),
+                       indices: wp.array(dtype=wp.int32), blocks: wp.array(dtype=vec3), x: wp.array(dtype=vec3),
+                       rhs: wp.array(dtype=vec3), free: wp.array(dtype=wp.int32), out: wp.array(dtype=dtype)):
+        """Componentwise backward error of block row g = rows[tid] (3x3 blocks in BSR order; 0 if
+        not free)."""
+        g = rows[wp.tid()]
         worst = dtype(0.0)
         if free[g] != 0:
             r = -rhs[g]

@@ -20,7 +20,7 @@ from test_tangent import NAMES, case, strained
 from warpgecko import Clamp, Elasticity, Material, Model, Newton, PointLoad, RodNetwork, Scene, Section
 from warpgecko.cantilever import cantilever
 from warpgecko.solvers.linear import LinearSolver, NotATree, TreeSolver
-from warpgecko.solvers.tangent import stiffness, tangent_pattern
+from warpgecko.solvers.tangent import group_copy, stiffness, tangent_pattern
 
 
 def refined(A, b):
@@ -240,3 +240,33 @@ def test_tree_placement_equals_the_serial_rebuild(name):
     assert np.array_equal(tp.rebuild(x0, d), want)
     assert len(tp.level_sizes) == {"cantilever": 1, "tree": 3, "seta": 5}[name]
     assert Placement(ring_scene()).tree is None
+
+
+def test_a_subset_of_copies_is_eliminated_alone():
+    """``factor_copies(K, copies)``: the tree elimination runs the chains of those copies only (the
+    others' supernodes are not touched, their blocks may be garbage) and gives them the solution of
+    an elimination of every copy, bit for bit; the others get 0, not ok, inertia -1."""
+    net, top, bf, leaves, _ = branched_network(levels=2, fan=3)
+    model = Model([net] * 3, device="cpu")
+    scene = Scene(model, [Elasticity(model), PointLoad(model, leaves, (5.0, 0.0, 2.0))],
+                  [Clamp(model, nodes=[top], frames=[bf])], force_scale=5.0, length_scale=400.0)
+    rng = np.random.default_rng(4)
+    state = strained(scene, rng, 1.0, 0.01)
+    lin = LinearSolver(scene)
+    assert lin.tree.level_sizes == [3, 9, 27]
+    K = stiffness(scene, state, True)
+    b = rng.normal(size=len(lin.free))
+    x_all, ok_all = lin.factor_copies(K)(b)
+    want = np.array([True, False, True])
+    held = ~want[lin.tree.copy_of]  # per supernode
+    garbage = K.copy()
+    row_group = np.repeat(np.arange(len(K.indptr) - 1), np.diff(K.indptr))  # each block's row
+    garbage.data[group_copy(model)[row_group] == 1] = np.nan  # the held copy's blocks
+    lin.tree._ok.fill_(7)
+    x, ok = lin.factor_copies(garbage, want)(b)
+    assert np.all(lin.tree._ok.numpy()[: lin.tree.n_supernodes][held] == 7)  # its chains did not run
+    mine = want[lin.free_copy]
+    assert ok_all.all() and np.array_equal(ok, want)
+    np.testing.assert_array_equal(x[mine], x_all[mine])
+    assert not x[~mine].any()
+    assert lin.tree.inertia[1] == -1 and lin.fallbacks == 0

@@ -33,6 +33,8 @@ from .tangent import free_dofs, group_copy, tangent_pattern
 BACKWARD_ERROR = 1e-10
 #: a pivot is singular if not above this many machine epsilons of its column in K_ee
 PIVOT_EPS = 1e3
+#: sets of copies whose recorded sweeps a tree solver keeps (all are dropped when it is full)
+MAX_SWEEPS = 32
 
 
 @dataclass
@@ -69,7 +71,6 @@ class TreeSolver:
         self.n_supernodes, self.n_chains = S, len(chains)
         self.level_sizes = [len(lv) for lv in levels]
         level_chains = np.array([c for lv in levels for c in lv], dtype=np.int32)
-        self.level_first = np.concatenate([[0], np.cumsum(self.level_sizes)[:-1]]).astype(int)
         members = np.array([e for ch in chains for e in ch], dtype=np.int32)
         chain_start = np.concatenate([[0], np.cumsum([len(ch) for ch in chains])]).astype(np.int32)
         child = np.array([c for cs in children for c in cs], dtype=np.int32)
@@ -80,6 +81,9 @@ class TreeSolver:
         up = np.stack([pat.slots_of(groups[:, a], pg[:, b]) for a, b in ab], axis=1)
         down = np.stack([pat.slots_of(pg[:, a], groups[:, b]) for a, b in ab], axis=1)
         self.copy_of = group_copy(m)[groups[:, 0]]  # per supernode
+        self._levels = levels
+        self._chain_copy = self.copy_of[members[chain_start[:-1]]] if len(chains) else np.zeros(0, dtype=np.int64)
+        self._group_copy = group_copy(m)
         self._node_start = np.array([sl.start for sl in m.copy_slices("node")])
         self._frame_start = np.array([sl.start for sl in m.copy_slices("frame")])
         dev, t = m.device, m.types
@@ -106,76 +110,102 @@ class TreeSolver:
         self._group_free = i32(np.concatenate([scene.node_free, scene.frame_free]))
         self._error = wp.zeros(pat.n_groups, dtype=m.dtype, device=dev)
         self.tiny = m.dtype(PIVOT_EPS * float(np.finfo(t.np).eps))
-        self._factored = None  # (the blocks factored, per copy ok, det sign)
+        self._factored = None  # (the blocks factored, per copy ok, det sign, the copies factored)
         self.factorizations = 0  # matrices eliminated (each then serves any number of right-hand sides)
-        self._cmds = None  # the recorded launches of both sweeps (``_commands``)
+        self._sweeps = {}  # copies (mask bytes, b"" for all) -> their launches (``_commands``)
         # per copy, the last factored matrix's negative eigenvalues (of its symmetric part, where
         # that matrix is symmetric: the pivot blocks' counts summed, Haynsworth's inertia
-        # additivity); -1 where a pivot block's count was undetermined
+        # additivity); -1 where a pivot block's count was undetermined or the copy was not factored
         self.inertia = np.zeros(m.n_copies, dtype=np.int64)
 
-    def _commands(self, blocks: wp.array):
-        """The launches of ``factor`` and ``substitute``, recorded once (``wp.launch(record_cmd=True)``:
-        their arguments packed once, not at every replay), their matrix set to ``blocks``: (factor's
-        per level, leaves first; forward's, leaves first; back's, root first; the backward error's)."""
-        kern, f, dev = self._k, self.forest, self.scene.model.device
-        if self._cmds is None:
-            levels, size, first = range(len(self.level_sizes)), self.level_sizes, self.level_first
+    def _commands(self, blocks: wp.array, copies: np.ndarray):
+        """The launches of ``factor`` and ``substitute`` for the chains (and the backward error for
+        the DOF groups) of ``copies`` (a boolean mask per copy), recorded once per set
+        (``wp.launch(record_cmd=True)``: their arguments packed once, not at every replay), their
+        matrix set to ``blocks``: (factor's per level, leaves first; forward's, leaves first;
+        back's, root first; the backward error's). A copy's chains touch no other copy's
+        supernodes, so its solution does not depend on which other copies are solved."""
+        kern, dev = self._k, self.scene.model.device
+        key = b"" if copies.all() else np.packbits(copies).tobytes()
+        cmds = self._sweeps.get(key)
+        if cmds is None:
+            if len(self._sweeps) >= MAX_SWEEPS:
+                self._sweeps.clear()
+            levels = [[c for c in lv if copies[self._chain_copy[c]]] for lv in self._levels]
+            f = self.forest
+            if key:  # the same forest, with the chains of these copies only
+                f = kern.Forest()
+                for name in ("groups", "parent", "child_start", "child", "diag", "up", "down", "chain_start",
+                             "members"):
+                    setattr(f, name, getattr(self.forest, name))
+                f.level_chains = wp.array(np.array([c for lv in levels for c in lv], dtype=np.int32),
+                                          dtype=wp.int32, device=dev)
+            size = [len(lv) for lv in levels]
+            first = np.concatenate([[0], np.cumsum(size)[:-1]]).astype(int)
+            rows = wp.array(np.flatnonzero(copies[self._group_copy]).astype(np.int32), dtype=wp.int32, device=dev)
 
             def rec(kernel, dim, inputs, outputs):
                 return wp.launch(kernel, dim=dim, device=dev, inputs=inputs, outputs=outputs, record_cmd=True)
+            live = [lv for lv in range(len(levels)) if size[lv]]
             factor = [rec(kern.factor, size[lv], [f, blocks, int(first[lv]), self.tiny],
                           [self._G, self._U, self._Df, self._Lf, self._piv, self._ok, self._sign, self._negative])
-                      for lv in reversed(levels)]
+                      for lv in reversed(live)]
             forward = [rec(kern.forward, size[lv], [f, blocks, self._rhs, int(first[lv]), self._Df, self._Lf, self._piv],
-                           [self._y, self._u]) for lv in reversed(levels)]
-            back = [rec(kern.back, size[lv], [f, int(first[lv]), self._G, self._y], [self._xs, self._x]) for lv in levels]
-            error = rec(kern.backward_error, self.pattern.n_groups,
-                        [self._indptr, self._indices, blocks, self._x, self._rhs, self._group_free], [self._error])
-            self._cmds = [blocks, factor, forward, back, error]
-        elif self._cmds[0] is not blocks:
-            for cmd in self._cmds[1] + self._cmds[2] + [self._cmds[4]]:
+                           [self._y, self._u]) for lv in reversed(live)]
+            back = [rec(kern.back, size[lv], [f, int(first[lv]), self._G, self._y], [self._xs, self._x]) for lv in live]
+            error = [rec(kern.backward_error, rows.shape[0], [rows, self._indptr, self._indices, blocks, self._x,
+                                                               self._rhs, self._group_free], [self._error])] \
+                if rows.shape[0] else []
+            cmds = self._sweeps[key] = [blocks, factor, forward, back, error, f, rows]
+        elif cmds[0] is not blocks:
+            for cmd in cmds[1] + cmds[2] + cmds[4]:
                 cmd.set_param_by_name("blocks", blocks)
-            self._cmds[0] = blocks
-        return self._cmds[1:]
+            cmds[0] = blocks
+        return cmds[1:5]
 
-    def factor(self, blocks: wp.array) -> None:
-        """Eliminate ``blocks`` (as ``TangentPattern.assemble`` returns them) for every copy; then
-        ``substitute`` solves with them (until the next ``factor``)."""
+    def factor(self, blocks: wp.array, copies=None) -> None:
+        """Eliminate ``blocks`` (as ``TangentPattern.assemble`` returns them) for ``copies`` (a
+        boolean mask; default every copy: a copy left out is reported not ok, with inertia -1);
+        then ``substitute`` solves with them (until the next ``factor``)."""
         m = self.scene.model
-        for cmd in self._commands(blocks)[0]:
-            cmd.launch()
         B, S = m.n_copies, self.n_supernodes
-        ok = np.bincount(self.copy_of, weights=self._ok.numpy()[:S] == 0, minlength=B) == 0
+        want = np.ones(B, dtype=bool) if copies is None else np.asarray(copies, dtype=bool)
+        for cmd in self._commands(blocks, want)[0]:
+            cmd.launch()
+        ok = want & (np.bincount(self.copy_of, weights=self._ok.numpy()[:S] == 0, minlength=B) == 0)
         sign = 1 - 2 * (np.bincount(self.copy_of, weights=self._sign.numpy()[:S] < 0, minlength=B) % 2)
         neg = self._negative.numpy()[:S]
-        undetermined = np.bincount(self.copy_of, weights=neg < 0, minlength=B) > 0
+        undetermined = ~want | (np.bincount(self.copy_of, weights=neg < 0, minlength=B) > 0)
         self.inertia = np.where(undetermined, -1, np.bincount(self.copy_of, weights=np.maximum(neg, 0),
                                                              minlength=B)).astype(np.int64)
-        self._factored = (blocks, ok, sign.astype(np.int64))
+        self._factored = (blocks, ok, sign.astype(np.int64), want)
         self.factorizations += 1
 
-    def factored(self, blocks: wp.array) -> bool:
-        """Whether the last ``factor`` was of ``blocks``."""
-        return self._factored is not None and self._factored[0] is blocks
+    def factored(self, blocks: wp.array, copies=None) -> bool:
+        """Whether the last ``factor`` was of ``blocks``, for the same ``copies`` (default all)."""
+        if self._factored is None or self._factored[0] is not blocks:
+            return False
+        want = self._factored[3]
+        return bool(want.all()) if copies is None else np.array_equal(want, np.asarray(copies, dtype=bool))
 
     def substitute(self, rhs: np.ndarray) -> TreeSolution:
         """Solve K_ff x_f = rhs_f for every copy with the last ``factor``'s matrix, ``rhs`` over all
         DOFs (n_dofs; its clamped entries are ignored)."""
         if self._factored is None:
             raise RuntimeError("TreeSolver.substitute before factor")
-        blocks, ok, sign = self._factored
+        blocks, ok, sign, want = self._factored
         m = self.scene.model
         write_from_host(self._rhs, rhs)
         self._x.zero_()
-        _, forward, back, error = self._commands(blocks)
-        for cmd in forward + back + [error]:
+        _, forward, back, error = self._commands(blocks, want)
+        for cmd in forward + back + error:
             cmd.launch()
         err = self._error.numpy()
         N = m.n_nodes
         error = np.maximum(np.maximum.reduceat(err[:N], self._node_start),
                            np.maximum.reduceat(err[N:], self._frame_start))
-        return TreeSolution(self._x.numpy().astype(np.float64).ravel(), ok.copy(), sign.copy(), error)
+        return TreeSolution(self._x.numpy().astype(np.float64).ravel(), ok.copy(), sign.copy(),
+                            np.where(want, error, np.inf))
 
     def solve(self, blocks: wp.array, rhs: np.ndarray) -> TreeSolution:
         """Solve K_ff x_f = rhs_f for every copy: ``factor(blocks)``, then ``substitute(rhs)``."""
@@ -248,8 +278,8 @@ class LinearSolver:
         right-hand side) where it applies,
         with SuperLU for the copies whose tree solve is refused; else one SuperLU factorization per
         copy. ``copies`` (a boolean mask; default all): the copies whose solutions are wanted (the
-        others' blocks of K may be left out, e.g. zero); the others get dq_f = 0 and ok False, and
-        no SuperLU runs for them."""
+        others' blocks of K may be left out, e.g. zero); the others get dq_f = 0 and ok False: the
+        tree elimination skips their chains and no SuperLU runs for them."""
         B = len(self._copy_free)
         want = np.ones(B, dtype=bool) if copies is None else np.asarray(copies, dtype=bool)
         skip = ~want[self.free_copy]
@@ -260,7 +290,7 @@ class LinearSolver:
             blocks = wp.array(data, dtype=m.types.vec3, device=m.device, copy=not wp.get_device(m.device).is_cpu)
 
             def tree(rhs):
-                dq, ok = self._tree_solve(blocks, rhs)
+                dq, ok = self._tree_solve(blocks, rhs, None if copies is None else want)
                 redo = [c for c in np.flatnonzero(~ok & want)]
                 if redo:
                     self.fallbacks += len(redo)
@@ -295,13 +325,14 @@ class LinearSolver:
 
         return solve
 
-    def _tree_solve(self, blocks, rhs):
-        """The tree solve with the tangent's ``blocks`` (eliminated once, at their first right-hand
-        side, again only if another matrix was factored in between)."""
+    def _tree_solve(self, blocks, rhs, copies=None):
+        """The tree solve with the tangent's ``blocks`` for ``copies`` (a boolean mask, default all;
+        the others get 0), eliminated once, at their first right-hand side, again only if another
+        matrix was factored in between."""
         full = np.zeros(self.scene.model.n_dofs)
         full[self.free] = rhs
-        if not self.tree.factored(blocks):
-            self.tree.factor(blocks)
+        if not self.tree.factored(blocks, copies):
+            self.tree.factor(blocks, copies)
         sol = self.tree.substitute(full)
         x = sol.x[self.free]
         return x, sol.ok & (sol.backward_error <= BACKWARD_ERROR) & self._finite(x)
