@@ -13,7 +13,11 @@ GPU the block reductions sum a copy's DOFs in an order that depends on where it 
 so expect round-off: ``singles_P_max_rel_diff`` is the largest relative difference). Also
 reported: how many copies failed, the batch's P_max range and the iterations of all its copies'
 solves (relaxation iterations, implicit steps, Newton iterations; ``iterations_all_solves`` of
-``spatula_pulloff.summary``: a jump's bisection's failed solves included). Writes
+``spatula_pulloff.summary``: a jump's bisection's failed solves included). With --bracket the
+single runs are repeated after the batches (``singles_after``, and whether they repeat the first
+runs' P_max and iterations: ``singles_repeat_match``) and ``over_singles`` compares with the mean of
+both runs of each variant (``over_singles_first_pass``: with the first runs alone), so that a
+machine whose speed drifts between the phases biases the ratio less. Writes
 DIR/bench_spatula_batch.json after every run (``complete`` false until the last: an interrupted run
 keeps what it finished) and prints a table.
 
@@ -44,6 +48,9 @@ def parser():
     ap.add_argument("--seed", type=int, default=1, help="seed of the variants")
     ap.add_argument("--singles", type=positive(int, "--singles", zero_ok=True), default=4,
                     help="how many of the first variants also run alone, to compare the batches with (0: none)")
+    ap.add_argument("--bracket", action="store_true",
+                    help="run the single variants again after the batches and compare each batch with the mean "
+                         "of both runs (a machine whose speed drifts between the phases)")
     return ap
 
 
@@ -79,7 +86,8 @@ def main(argv=None) -> int:
         """What ran so far (each finished run is kept should a later one be interrupted or fail)."""
         with staged_output(args.out, "scenarios/bench_spatula_batch.py") as tmp:
             write_json(tmp / "bench_spatula_batch.json",
-                       {"rows": rows, "singles": singles, "complete": complete, "sizes_asked": args.sizes,
+                       {"rows": rows, "singles": singles, "singles_after": singles_after, "complete": complete,
+                        "sizes_asked": args.sizes,
                         "accuracy": args.accuracy, "overrides": over, "cv": args.cv, "seed": args.seed,
                         "environment": environment(str(device))})
 
@@ -88,13 +96,23 @@ def main(argv=None) -> int:
         out = run_batch(ps, args.accuracy, device=device, progress=not args.quiet, **over)
         return out, time.perf_counter() - t0
 
-    for i, p in enumerate(variants(args.singles, args.cv, args.seed)):
-        (one,), wall = timed([p])
-        singles.append({"variant": i, "wall_s": wall, "status": one["status"], "reason": one["reason"][:200],
-                        "P_max_nN": one.get("P_max_nN"), "iterations": one.get("iterations_all_solves")})
-        print(f"variant {i} alone: {wall:8.1f} s" + (f", P_max {one['P_max_nN']:.4f} nN" if "P_max_nN" in one
-                                                      else f", failed: {one['reason'][:120]}"), flush=True)
-        write(complete=False)
+    def alone(into: list) -> None:
+        """Run the first --singles variants alone, one at a time, into ``into``."""
+        for i, p in enumerate(variants(args.singles, args.cv, args.seed)):
+            (one,), wall = timed([p])
+            into.append({"variant": i, "wall_s": wall, "status": one["status"], "reason": one["reason"][:200],
+                         "P_max_nN": one.get("P_max_nN"), "iterations": one.get("iterations_all_solves")})
+            print(f"variant {i} alone: {wall:8.1f} s" + (f", P_max {one['P_max_nN']:.4f} nN" if "P_max_nN" in one
+                                                          else f", failed: {one['reason'][:120]}"), flush=True)
+            write(complete=False)
+
+    def single_s(n: int) -> float:
+        """The mean single-run time of the first n variants (with --bracket, of both runs of each)."""
+        runs = singles[:n] + singles_after[:n]
+        return float(np.mean([s["wall_s"] for s in runs]))
+
+    singles_after = []
+    alone(singles)
     for i, B in enumerate(args.sizes):
         out, wall = timed(variants(B, args.cv, args.seed))
         ok = [r for r in out if r["status"] == "ok"]
@@ -102,7 +120,7 @@ def main(argv=None) -> int:
         first = rows[0]["per_variant_s"] if rows else wall / B
         both = singles[:B]  # the variants of this batch that also ran alone
         rows.append({"B": B, "wall_s": wall, "per_variant_s": wall / B, "per_variant_over_first": wall / B / first,
-                     "over_singles": wall / B / float(np.mean([s["wall_s"] for s in both])) if both else None,
+                     "over_singles": wall / B / single_s(B) if both else None,
                      "singles_compared": len(both),
                      "singles_match": all((r.get("P_max_nN"), r.get("iterations_all_solves"))
                                           == (s["P_max_nN"], s["iterations"]) for r, s in zip(out, both))
@@ -122,7 +140,21 @@ def main(argv=None) -> int:
                 "equal to their single runs" if row["singles_match"] else "DIFFERENT from their single runs"
                 + (f" (P_max to {diff:.1e})" if diff is not None else ""))
         print(line, flush=True)
-        write(complete=i == len(args.sizes) - 1)
+        write(complete=i == len(args.sizes) - 1 and not (args.bracket and singles))
+    if args.bracket and singles:
+        print("the single runs again:", flush=True)
+        alone(singles_after)
+        repeat = all((a["P_max_nN"], a["iterations"]) == (b["P_max_nN"], b["iterations"])
+                     for a, b in zip(singles, singles_after))
+        print("the single runs " + ("repeat" if repeat else "DO NOT repeat") + " their P_max and iterations",
+              flush=True)
+        for row in rows:
+            row["singles_repeat_match"] = repeat
+            row["over_singles_first_pass"] = row["over_singles"]
+            row["over_singles"] = row["per_variant_s"] / single_s(row["B"])
+            print(f"B={row['B']:4d}: {row['over_singles']:.2f}x the mean of both single runs "
+                  f"(the first pass alone: {row['over_singles_first_pass']:.2f}x)", flush=True)
+        write(complete=True)
     return 0
 
 

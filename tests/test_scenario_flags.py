@@ -13,6 +13,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -287,6 +288,19 @@ def test_the_batch_benchmark_compares_its_batches_with_the_same_variants_run_alo
         assert ("DIFFERENT from" in capsys.readouterr().out) is not match
         assert got["rows"][1]["singles_P_max_rel_diff"] == pytest.approx(
             max(drift / (p.A_H / p.E) for p in mod.variants(2, 0.05, 1)), rel=1e-3, abs=1e-300)
+    # --bracket: the singles again after the batches; each batch against the mean of both runs
+    calls.clear()
+    drift = 0.0
+    out = tmp_path / "bracket"
+    argv = ["--out", str(out), "--sizes", "1,3", "--singles", "2", "--device", "cpu", "--quiet", "--bracket"]
+    assert run(mod.main, argv) == 0 and calls == [1, 1, 1, 1, 3, 1, 1]
+    got = json.loads((out / "bench_spatula_batch.json").read_text())
+    assert got["complete"] and [s["variant"] for s in got["singles_after"]] == [0, 1]
+    runs = [s["wall_s"] for s in got["singles"] + got["singles_after"]]
+    row = got["rows"][1]
+    assert row["over_singles"] == pytest.approx(row["per_variant_s"] / np.mean(runs))
+    assert row["over_singles_first_pass"] == pytest.approx(row["per_variant_s"] / np.mean(runs[:2]))
+    assert row["singles_repeat_match"] is True
 
 
 def test_an_interrupted_accuracy_sweep_keeps_the_runs_it_finished(tmp_path, monkeypatch, capsys):
