@@ -43,8 +43,8 @@ def test_the_forces_of_running_copies_are_those_of_all_terms_and_held_copies_get
     assert not f[~on_n].any() and not tau[~on_f].any()
     adhesion = sp.adhesion.stencils()[0]
     terms = adhesion.terms(ctl).numpy()
-    assert len(terms) and np.all(running[adhesion._term_copy[terms]])
-    assert np.array_equal(terms, np.flatnonzero(running[adhesion._term_copy]))
+    assert len(terms) and np.all(running[adhesion._terms.copy[terms]])
+    assert np.array_equal(terms, np.flatnonzero(running[adhesion._terms.copy]))
 
 
 def test_run_only_none_runs_every_term_again(batch):

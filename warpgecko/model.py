@@ -15,6 +15,7 @@ from .kernels.precision import resolve_dtype, types
 from .kernels.rod import rod
 from .kernels.topology import Topology
 from .network import RodNetwork
+from .per_copy import PerCopy
 from .state import Control, State
 from .validation import positive_int
 
@@ -58,6 +59,7 @@ class Model:
         #: per item kind ('node', 'edge', 'frame', 'hinge'): each copy's first global index and count
         self.copy_offsets = {item: np.searchsorted(h[f"{item}_copy"], np.arange(self.n_copies)) for item in _ITEM_OF}
         self.copy_counts = {item: np.bincount(h[f"{item}_copy"], minlength=self.n_copies) for item in _ITEM_OF}
+        self._per_copy = {}
         self._upload()
 
     # ------------------------------------------------------------------ building
@@ -143,6 +145,14 @@ class Model:
             raise ValueError(f"copy-local {item} indices must lie in 0..{int(counts.min()) - 1} (the smallest copy "
                              f"has {int(counts.min())} {item}s); got {np.unique(per_copy).tolist()[:8]}")
         return self.copy_offsets[item][:, None] + per_copy
+
+    def per_copy(self, item: str) -> PerCopy:
+        """The per-copy reductions (``PerCopy``) of vectors over all items of one kind ('node',
+        'edge', 'frame', 'hinge'), built once."""
+        got = self._per_copy.get(item)
+        if got is None:
+            got = self._per_copy[item] = PerCopy(self.host[f"{item}_copy"], self.n_copies)
+        return got
 
     def copy_slices(self, item: str) -> list[slice]:
         """Index ranges of each copy's items ('node', 'edge', 'frame', 'hinge')."""

@@ -17,7 +17,6 @@ import warp as wp
 from .effects.base import Effect
 from .effects.clamp import Clamp
 from .model import Model
-from .per_copy import PerCopy
 from .validation import positive
 
 
@@ -144,12 +143,9 @@ class Scene:
             self._measure = Measure(self)
         return self._measure(f, tau)[0]
 
-    def _per_copy_max(self, item: str, values) -> np.ndarray:
-        return PerCopy(self.model.host[f"{item}_copy"], self.model.n_copies).max(values)
-
     def _position_bounds(self) -> np.ndarray:
         """Per copy the |x| (nm) up to which round-off is estimated: its reference geometry or L_s."""
-        return np.maximum(self._per_copy_max("node", np.abs(self.model.host["node_X0"]).max(axis=1)),
+        return np.maximum(self.model.per_copy("node").max(np.abs(self.model.host["node_X0"]).max(axis=1)),
                           self.length_scale)
 
     def roundoff_floors(self) -> np.ndarray:
@@ -161,8 +157,8 @@ class Scene:
         h, m = self.model.host, self.model
         eps = float(np.finfo(m.types.np).eps)
         xmax = self._position_bounds()
-        f = self._per_copy_max("edge", h["edge_Cs"].max(axis=1) * xmax[h["edge_copy"]] / h["edge_L0"])
-        mom = self._per_copy_max("hinge", h["hinge_Cb"].max(axis=1) / h["hinge_ell"]) if m.n_hinges else 0.0
+        f = self.model.per_copy("edge").max(h["edge_Cs"].max(axis=1) * xmax[h["edge_copy"]] / h["edge_L0"])
+        mom = self.model.per_copy("hinge").max(h["hinge_Cb"].max(axis=1) / h["hinge_ell"]) if m.n_hinges else 0.0
         effects = np.zeros(m.n_copies)
         for e in self.effects:
             effects = np.maximum(effects, np.broadcast_to(np.asarray(e.roundoff_floor(), dtype=float), m.n_copies))

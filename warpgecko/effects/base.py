@@ -21,18 +21,26 @@ import warp as wp
 from ..kernels.stencils import SHAPES, live_type, stencil_kernels
 
 
-def running_terms(control, owner, term_copy: np.ndarray, every: wp.array) -> wp.array:
-    """The terms (int32, ascending) that a forces launch of ``owner`` under ``control`` runs:
-    ``every`` one (all terms), or those whose copy (``term_copy``, per term) is among the control's
-    ``running`` copies, made once per running set and kept in ``control.term_lists``."""
-    running = None if control is None else control.running
-    if running is None:
-        return every
-    got = control.term_lists.get(id(owner))
-    if got is None:
-        got = control.term_lists[id(owner)] = wp.array(np.flatnonzero(running[term_copy]).astype(np.int32),
-                                                       dtype=wp.int32, device=every.device)
-    return got
+class Terms:
+    """The terms 0 .. n-1 of one launch, the copy of each (``copy``, host), and the terms a launch
+    under a control runs (``of``)."""
+
+    def __init__(self, copy, device):
+        self.copy = np.asarray(copy)
+        self.every = wp.array(np.arange(len(self.copy), dtype=np.int32), dtype=wp.int32, device=device)
+
+    def of(self, control) -> wp.array:
+        """The terms (int32, ascending) a launch under ``control`` runs: every one, or those whose
+        copy is among the control's ``running`` copies, made once per running set and kept in
+        ``control.term_lists``."""
+        running = None if control is None else control.running
+        if running is None:
+            return self.every
+        got = control.term_lists.get(id(self))
+        if got is None:
+            got = control.term_lists[id(self)] = wp.array(np.flatnonzero(running[self.copy]).astype(np.int32),
+                                                          dtype=wp.int32, device=self.every.device)
+        return got
 
 
 class Stencil:
@@ -67,9 +75,8 @@ class Stencil:
         self._no_aux = wp.zeros(1, dtype=wp.int32, device=model.device)
         self._ones = wp.ones(model.n_copies, dtype=model.dtype, device=model.device)
         self._no_hold = wp.zeros(model.n_copies, dtype=wp.int32, device=model.device)
-        self._term_copy = model.host[f"{shape}_copy"][np.asarray(items, dtype=np.int64)] if self.n else \
-            np.zeros(0, dtype=np.int32)
-        self._all_terms = wp.array(np.arange(self.n, dtype=np.int32), dtype=wp.int32, device=model.device)
+        self._terms = Terms(model.host[f"{shape}_copy"][np.asarray(items, dtype=np.int64)] if self.n else
+                            np.zeros(0, dtype=np.int32), model.device)
         self._live = None  # (aux, act, hold, the Live struct holding them)
 
     def live(self, state, control=None):
@@ -90,8 +97,8 @@ class Stencil:
         return lv
 
     def terms(self, control=None) -> wp.array:
-        """The terms a forces launch under ``control`` runs (``running_terms``)."""
-        return running_terms(control, self, self._term_copy, self._all_terms)
+        """The terms a forces launch under ``control`` runs (``Terms.of``)."""
+        return self._terms.of(control)
 
     def launch_forces(self, state, f, tau, control=None) -> None:
         terms = self.terms(control)

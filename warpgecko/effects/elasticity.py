@@ -6,7 +6,7 @@ import numpy as np
 import warp as wp
 
 from ..kernels.rod import rod
-from .base import Effect, Stencil, running_terms
+from .base import Effect, Stencil, Terms
 
 
 class Elasticity(Effect):
@@ -21,15 +21,14 @@ class Elasticity(Effect):
             Stencil(model, "hinge", self._rod.bend_twist, p, np.arange(model.n_hinges), opposite=(0, 1)),
         ]
         # the fused launch's terms: edges, then n_edges + hinges
-        self._term_copy = np.concatenate([model.host["edge_copy"], model.host["hinge_copy"]])
-        self._all_terms = wp.array(np.arange(len(self._term_copy), dtype=np.int32), dtype=wp.int32, device=model.device)
+        self._terms = Terms(np.concatenate([model.host["edge_copy"], model.host["hinge_copy"]]), model.device)
 
     def stencils(self) -> list[Stencil]:
         return self._stencils
 
     def apply(self, state, control, f, tau) -> None:
         m = self.model
-        terms = running_terms(control, self, self._term_copy, self._all_terms)
+        terms = self._terms.of(control)
         if terms.shape[0]:
             wp.launch(self._rod.rod_forces, dim=terms.shape[0], device=m.device,
                       inputs=[m.topology, m.rod_params, self._stencils[0].live(state, control), m.n_edges, terms,

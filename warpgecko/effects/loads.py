@@ -7,7 +7,7 @@ import warp as wp
 
 from ..kernels.loads import drag, scaled_load
 from ..validation import finite, positive
-from .base import Effect, running_terms
+from .base import Effect, Terms
 
 
 class _Scaled(Effect):
@@ -36,14 +36,13 @@ class _Scaled(Effect):
         t, dev = model.types, model.device
         self.items = wp.array(idx.astype(np.int32), dtype=wp.int32, device=dev)
         self.values = wp.array(vals.astype(t.np), dtype=t.vec3, device=dev)
-        self._item_copy = model.host[f"{self.target}_copy"][idx]
-        self.copy = wp.array(self._item_copy, dtype=wp.int32, device=dev)
-        self._all = wp.array(np.arange(len(idx), dtype=np.int32), dtype=wp.int32, device=dev)
+        self._terms = Terms(model.host[f"{self.target}_copy"][idx], dev)
+        self.copy = wp.array(self._terms.copy, dtype=wp.int32, device=dev)
         self._k = scaled_load(model.dtype)
 
     def apply(self, state, control, f, tau) -> None:
-        """Adds the loads of the control's running copies (``running_terms``)."""
-        terms = running_terms(control, self, self._item_copy, self._all)
+        """Adds the loads of the control's running copies (``Terms.of``)."""
+        terms = self._terms.of(control)
         if terms.shape[0]:
             wp.launch(self._k, dim=terms.shape[0], device=self.model.device,
                       inputs=[terms, self.items, self.values, self.copy, control.load_factor,
@@ -81,13 +80,12 @@ class ViscousDrag(Effect):
         c = np.broadcast_to(positive("drag coefficient c", coefficient), idx.shape)
         self.items = wp.array(idx.astype(np.int32), dtype=wp.int32, device=model.device)
         self.coeff = wp.array(c.astype(model.types.np), dtype=model.dtype, device=model.device)
-        self._item_copy = model.host["node_copy"][idx]
-        self._all = wp.array(np.arange(len(idx), dtype=np.int32), dtype=wp.int32, device=model.device)
+        self._terms = Terms(model.host["node_copy"][idx], model.device)
         self._k = drag(model.dtype)
 
     def apply(self, state, control, f, tau) -> None:
-        """Adds the drag on the nodes of the control's running copies (``running_terms``)."""
-        terms = running_terms(control, self, self._item_copy, self._all)
+        """Adds the drag on the nodes of the control's running copies (``Terms.of``)."""
+        terms = self._terms.of(control)
         if terms.shape[0]:
             wp.launch(self._k, dim=terms.shape[0], inputs=[terms, self.items, self.coeff, state.v, f],
                       device=self.model.device)

@@ -49,6 +49,20 @@ class TreeSolution:
     backward_error: np.ndarray
 
 
+@dataclass
+class _Sweeps:
+    """A set of copies' recorded launches (``TreeSolver._commands``): the matrix they are set to,
+    factor's per level (leaves first), forward's (leaves first), back's (root first), the backward
+    error's (none where the set has no DOF group), and the device arrays they read (kept alive)."""
+
+    blocks: wp.array
+    factor: list
+    forward: list
+    back: list
+    error: list
+    arrays: tuple
+
+
 class NotATree(ValueError):
     """The scene's coupling graph has a loop: block elimination would fill in."""
 
@@ -118,13 +132,12 @@ class TreeSolver:
         # additivity); -1 where a pivot block's count was undetermined or the copy was not factored
         self.inertia = np.zeros(m.n_copies, dtype=np.int64)
 
-    def _commands(self, blocks: wp.array, copies: np.ndarray):
+    def _commands(self, blocks: wp.array, copies: np.ndarray) -> _Sweeps:
         """The launches of ``factor`` and ``substitute`` for the chains (and the backward error for
         the DOF groups) of ``copies`` (a boolean mask per copy), recorded once per set
         (``wp.launch(record_cmd=True)``: their arguments packed once, not at every replay), their
-        matrix set to ``blocks``: (factor's per level, leaves first; forward's, leaves first;
-        back's, root first; the backward error's). A copy's chains touch no other copy's
-        supernodes, so its solution does not depend on which other copies are solved."""
+        matrix set to ``blocks``. A copy's chains touch no other copy's supernodes, so its solution
+        does not depend on which other copies are solved."""
         kern, dev = self._k, self.scene.model.device
         key = b"" if copies.all() else np.packbits(copies).tobytes()
         cmds = self._sweeps.get(key)
@@ -156,12 +169,12 @@ class TreeSolver:
             error = [rec(kern.backward_error, rows.shape[0], [rows, self._indptr, self._indices, blocks, self._x,
                                                                self._rhs, self._group_free], [self._error])] \
                 if rows.shape[0] else []
-            cmds = self._sweeps[key] = [blocks, factor, forward, back, error, f, rows]
-        elif cmds[0] is not blocks:
-            for cmd in cmds[1] + cmds[2] + cmds[4]:
+            cmds = self._sweeps[key] = _Sweeps(blocks, factor, forward, back, error, (f, rows))
+        elif cmds.blocks is not blocks:
+            for cmd in cmds.factor + cmds.forward + cmds.error:
                 cmd.set_param_by_name("blocks", blocks)
-            cmds[0] = blocks
-        return cmds[1:5]
+            cmds.blocks = blocks
+        return cmds
 
     def factor(self, blocks: wp.array, copies=None) -> None:
         """Eliminate ``blocks`` (as ``TangentPattern.assemble`` returns them) for ``copies`` (a
@@ -170,7 +183,7 @@ class TreeSolver:
         m = self.scene.model
         B, S = m.n_copies, self.n_supernodes
         want = np.ones(B, dtype=bool) if copies is None else np.asarray(copies, dtype=bool)
-        for cmd in self._commands(blocks, want)[0]:
+        for cmd in self._commands(blocks, want).factor:
             cmd.launch()
         ok = want & (np.bincount(self.copy_of, weights=self._ok.numpy()[:S] == 0, minlength=B) == 0)
         sign = 1 - 2 * (np.bincount(self.copy_of, weights=self._sign.numpy()[:S] < 0, minlength=B) % 2)
@@ -197,8 +210,8 @@ class TreeSolver:
         m = self.scene.model
         write_from_host(self._rhs, rhs)
         self._x.zero_()
-        _, forward, back, error = self._commands(blocks, want)
-        for cmd in forward + back + error:
+        cmds = self._commands(blocks, want)
+        for cmd in cmds.forward + cmds.back + cmds.error:
             cmd.launch()
         err = self._error.numpy()
         N = m.n_nodes
@@ -282,7 +295,6 @@ class LinearSolver:
         tree elimination skips their chains and no SuperLU runs for them."""
         B = len(self._copy_free)
         want = np.ones(B, dtype=bool) if copies is None else np.asarray(copies, dtype=bool)
-        skip = ~want[self.free_copy]
         if self.tree is not None and self._in_layout(K):
             lus = {}
             m = self.scene.model
@@ -296,8 +308,7 @@ class LinearSolver:
                     self.fallbacks += len(redo)
                     lus.update(self._copy_lu(K, [c for c in redo if c not in lus]))
                     self._lu_solve({c: lus[c] for c in redo}, self._copy_free, rhs, dq, ok)
-                dq[skip] = 0.0
-                return dq, ok & want
+                return dq, ok  # the tree solve of ``want`` leaves the others 0 and not ok
 
             return tree
         lus = self._copy_lu(K, np.flatnonzero(want))

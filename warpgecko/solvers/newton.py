@@ -115,8 +115,6 @@ class Newton:
         self._per_free = PerCopy(self.free_copies, m.n_copies)  # reductions over each copy's free DOFs
         self.dof_copies = dof_copy(m)  # every DOF's copy
         self._per_dof = PerCopy(self.dof_copies, m.n_copies)  # reductions over each copy's DOFs
-        self._per_node = PerCopy(m.host["node_copy"], m.n_copies)
-        self._per_frame = PerCopy(m.host["frame_copy"], m.n_copies)
         self._count = np.bincount(self.free_copies, minlength=m.n_copies)
         self._measure = convergence.Measure(scene)
         self._placement = Placement(scene)
@@ -151,8 +149,8 @@ class Newton:
         full = np.zeros(m.n_dofs)
         full[self.free] = dq
         dx, dth = self.split(full)
-        big = np.maximum(self._per_frame.max(np.linalg.norm(dth, axis=1) / MAX_ROTATION),
-                         self._per_node.max(np.linalg.norm(dx, axis=1) / self.scene.length_scale))
+        big = np.maximum(m.per_copy("frame").max(np.linalg.norm(dth, axis=1) / MAX_ROTATION),
+                         m.per_copy("node").max(np.linalg.norm(dx, axis=1) / self.scene.length_scale))
         return np.where(big > 0, np.minimum(1.0, 1.0 / np.where(big > 0, big, 1.0)), 1.0)
 
     def move(self, st, x0, q0, dq_free, a, moving):

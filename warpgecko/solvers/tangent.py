@@ -15,7 +15,6 @@ import scipy.sparse as sp
 import warp as wp
 
 from ..kernels.relaxation import relaxation
-from ..per_copy import PerCopy
 
 
 class TangentPattern:
@@ -140,7 +139,7 @@ def gershgorin_masses(scene, state, node_mass, frame_mass, safety: float, dt: fl
     tiny = float(np.finfo(t.np).tiny)
     floors = []
     for rows, kind in ((node_rows, "node"), (frame_rows, "frame")):
-        largest = PerCopy(m.host[f"{kind}_copy"], m.n_copies).max(rows.numpy().reshape(-1, 3).max(axis=1, initial=0.0))
+        largest = m.per_copy(kind).max(rows.numpy().reshape(-1, 3).max(axis=1, initial=0.0))
         floors.append(wp.array(np.maximum(factor * largest * 1e-12, tiny).astype(t.np), dtype=m.dtype, device=dev))
     wp.launch(relaxation(m.dtype).masses_from_rows, dim=m.n_nodes + m.n_frames, device=dev,
               inputs=[node_rows, frame_rows, m.n_nodes, m.dtype(factor), m.node_copy, m.frame_copy, *floors,
