@@ -142,3 +142,29 @@ def test_newton_only_copies_are_not_relaxed(newton_first):
     assert res.copy_iterations[0] <= (newton_first or route.newton.max_iter) and "relax" not in res.copy_reason[0]
     assert "relax" in res.copy_method[1] and res.copy_method[1] == free.copy_method[1]
     assert all(np.array_equal(a, b) for a, b in zip(_copy(res, sp, 1), _copy(free, sp, 1)))
+
+
+@pytest.mark.parametrize("n", [1, 3])
+def test_copies_move_in_and_out_of_a_batch_state_as_independent_host_states(n):
+    """``_Batch.split`` gives each copy its own state in host memory (later changes of the batch
+    state do not reach it), and ``assemble`` writes the copies given into a batch state and keeps
+    the part of a copy given as None."""
+    from warpgecko.gecko.spatula_pulloff import _Batch
+
+    sp = build_spatula(VARIANTS[:n], device="cpu")
+    batch, work = _Batch(sp.model), sp.scene.state()
+    rng = np.random.default_rng(5)
+    work.x.assign(work.x.numpy() + rng.normal(size=(sp.model.n_nodes, 3)))
+    x_before = work.positions()
+    parts = batch.split(work, range(n))
+    assert all(parts[c].x.device.is_cpu for c in range(n))
+    work.x.assign(work.x.numpy() + 1.0)  # the batch state moves on; the parts must not
+    nodes = sp.model.copy_slices("node")
+    for c in range(n):
+        np.testing.assert_array_equal(parts[c].positions(), x_before[nodes[c]])
+    into = sp.scene.state()
+    kept = into.positions()
+    batch.assemble([parts[c] if c != n - 1 or n == 1 else None for c in range(n)], into)
+    for c in range(n):
+        np.testing.assert_array_equal(into.positions()[nodes[c]],
+                                      x_before[nodes[c]] if c != n - 1 or n == 1 else kept[nodes[c]])

@@ -20,8 +20,12 @@ class State:
     aux: dict[str, wp.array] = field(default_factory=dict)
 
     def copy(self) -> "State":
-        return State(wp.clone(self.x), wp.clone(self.q), wp.clone(self.v), wp.clone(self.w),
-                     {k: wp.clone(a) for k, a in self.aux.items()})
+        return self.to(self.x.device)
+
+    def to(self, device) -> "State":
+        """A copy of this state (``aux`` included) on ``device`` (a Warp device or its name)."""
+        return State(*(wp.clone(a, device=device) for a in (self.x, self.q, self.v, self.w)),
+                     {k: wp.clone(a, device=device) for k, a in self.aux.items()})
 
     def assign(self, other: "State") -> None:
         """Copy the values of ``other`` into this state's arrays (same shapes)."""

@@ -177,7 +177,7 @@ def spatula_path(spatula, result: PulloffResult, ds: float = 2.0, ds_max: float 
                    unit="point")
     bar.start("path")
     try:
-        res = cont.trace(C.state, ctl, C.z, stop, max_points=max_points,
+        res = cont.trace(C.state.to(spatula.model.device), ctl, C.z, stop, max_points=max_points,
                          progress=lambda p: bar.tick(f"u={p.u - result.z_B:8.3f} nm segment {p.segment}"))
         bar.finish()
     finally:

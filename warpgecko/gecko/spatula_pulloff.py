@@ -67,7 +67,7 @@ class Row:
     z: float  # clamp displacement from its initial position, nm
     P: float  # nN
     branch: str
-    state: object
+    state: object  # a one-copy State in host memory (CPU arrays) whatever the solve's device (``_Batch``)
     adhered: float  # adhered pad length (quadrature points with gap < contact_gap), nm
     front: float  # arc length of the adhered point farthest from the tip, nm
     min_gap: float  # nm
@@ -488,7 +488,13 @@ def measure_copies(spatula, state, control, cfg: PulloffConfig) -> list[tuple[fl
 
 
 class _Batch:
-    """Moves per-copy states (each a one-copy ``State``) into and out of a batch ``State``."""
+    """Moves per-copy states (each a one-copy ``State``) into and out of a batch ``State``. The
+    per-copy states (the protocols' rows and guesses) live in host memory, Warp arrays on the CPU,
+    whatever the batch's device: the protocols read and extrapolate them at every step, and on a GPU
+    each such read of a device array would be a transfer that waits for the device, B of them per
+    field and round. A batch state goes to the host in one transfer per field (``split``) and comes
+    back in one (``assemble``). Whoever launches kernels on a row's state moves it first
+    (``State.to``)."""
 
     def __init__(self, model):
         self.model = model
@@ -511,10 +517,9 @@ class _Batch:
     def split(self, state: State, copies) -> dict:
         """One-copy States of ``copies`` of ``state``."""
         if self.model.n_copies == 1:
-            return {0: state.copy()} if 0 in copies else {}
-        dev = self.model.device
+            return {0: state.to("cpu")} if 0 in copies else {}
         hs = {k: getattr(state, k).numpy() for k in ("x", "v", "q", "w")}
-        return {c: State(*(wp.array(hs[k][sl], dtype=getattr(state, k).dtype, device=dev)
+        return {c: State(*(wp.array(hs[k][sl], dtype=getattr(state, k).dtype, device="cpu")
                            for k, sl in (("x", self.nodes[c]), ("q", self.frames[c]), ("v", self.nodes[c]),
                                          ("w", self.frames[c])))) for c in copies}
 
@@ -704,10 +709,11 @@ def newton_check(result: PulloffResult, newton) -> np.ndarray:
             continue
         ctl.set_activation(ATTRACTION, r.attraction)
         ctl.set_displacement((0.0, 0.0, r.z))
-        res, used_exact = newton.solve(r.state, ctl), 0
+        start = r.state.to(newton.scene.model.device)
+        res, used_exact = newton.solve(start, ctl), 0
         if not res.converged and not newton.exact:
             exact = exact or Newton(newton.scene, tol=newton.tol, max_iter=newton.max_iter, tangent="exact")
-            res, used_exact = exact.solve(r.state, ctl), 1
+            res, used_exact = exact.solve(start, ctl), 1
         if not res.converged:
             raise NotConverged(f"Newton failed at u = {result.u(r):.3f} nm ({r.branch}): {res.message}")
         (R, _), = newton.scene.reactions(res.state, ctl)

@@ -353,7 +353,7 @@ def record_spatula(path, result, spatula) -> None:
         ctl = spatula.scene.control()
         for r in result.rows:
             ctl.set_activation(ATTRACTION, r.attraction)  # the law the row was solved with
-            _, T = spatula.adhesion.pad_state(r.state, ctl)
+            _, T = spatula.adhesion.pad_state(r.state.to(spatula.model.device), ctl)
             seg = np.zeros(n - 1)
             seg[: T.shape[0]] = T.mean(axis=1)
             tractions.append(seg)
