@@ -109,6 +109,7 @@ class Newton:
         self.max_halvings = positive_int("max_halvings", max_halvings)
         m = scene.model
         self.free, self.free_copies = free_dofs(scene)  # the free DOFs and the copy of each
+        self._fixed = np.setdiff1d(np.arange(m.n_dofs), self.free)  # the prescribed (clamped) DOFs
         # DOF -> length measure (nm per nm, or per rad: the frame length) / L_s, and DOF -> copy
         w = np.concatenate([np.ones(3 * m.n_nodes), np.repeat(m.host["frame_length"], 3)]) / scene.length_scale
         self.dof_weights = w[self.free]
@@ -312,7 +313,7 @@ class Newton:
             st.q.assign(q_old)
             g, _ = self.forces(st, control)
             K = stiffness(sc, st, self.exact, control)
-            fixed = np.setdiff1d(np.arange(m.n_dofs), self.free)
+            fixed = self._fixed
             dq, ok = self.linear.solve_copies(K, g[self.free] - K.tocsr()[self.free][:, fixed] @ dc[fixed])
             full = dc.copy()
             use = ok[self.free_copies]

@@ -68,13 +68,14 @@ class PseudoTime:
         self._group_copy = group_copy(self.scene.model)
 
     def _shifted(self, K, base, D, dt):
-        """K's blocks set to ``base`` + diag(D / dt) (dt per copy), in place."""
-        K.data[:] = base
+        """K's blocks set to ``base`` + diag(D / dt) (dt per copy), in place. Only the diagonal
+        blocks are written: K is ``base`` elsewhere (it was copied from it, and the solves read it)."""
         diag = self.newton.diag_slots
-        has = diag >= 0
-        scale = D.reshape(-1, 3) / dt[self._group_copy][:, None]
+        on = diag[diag >= 0]
+        K.data[on] = base[on]
+        scale = D.reshape(-1, 3)[diag >= 0] / dt[self._group_copy][diag >= 0][:, None]
         for c in range(3):
-            K.data[diag[has], c, c] += scale[has, c]
+            K.data[on, c, c] += scale[:, c]
         return K
 
     def solve(self, state, control, copies=None) -> SolveResult:
