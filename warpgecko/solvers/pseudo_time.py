@@ -69,11 +69,12 @@ class PseudoTime:
 
     def _shifted(self, K, base, D, dt):
         """K's blocks set to ``base`` + diag(D / dt) (dt per copy), in place. Only the diagonal
-        blocks are written: K is ``base`` elsewhere (it was copied from it, and the solves read it)."""
+        blocks are written: ``base`` is a copy of K's blocks, and the solves only read K."""
         diag = self.newton.diag_slots
-        on = diag[diag >= 0]
+        has = diag >= 0
+        on = diag[has]
         K.data[on] = base[on]
-        scale = D.reshape(-1, 3)[diag >= 0] / dt[self._group_copy][diag >= 0][:, None]
+        scale = D.reshape(-1, 3)[has] / dt[self._group_copy[has]][:, None]
         for c in range(3):
             K.data[on, c, c] += scale[:, c]
         return K
