@@ -71,7 +71,7 @@ BAD = {
                          ["--n-pad", "0"], ["--du", "-1"]],
     "pyelastica_reference.py": [["--elements", "0"], ["--load", "-1"], ["--tol", "0"], ["--max-wall-s", "nan"]],
     "bench_spatula_batch.py": [["--sizes", "1,0"], ["--accuracy", "perfect"], ["--n-pad", "0"], ["--du", "-1"],
-                               ["--cv", "-0.1"], ["--singles", "-1"], ["--device", "tpu"]],
+                               ["--cv", "-0.1"], ["--singles", "-1"], ["--device", "tpu"], ["--solver", "fire"]],
 }
 CASES = [(s, flag) for s, flags in BAD.items() for flag in flags]
 
@@ -250,6 +250,28 @@ def test_an_interrupted_batch_benchmark_keeps_the_sizes_it_finished(tmp_path, mo
     got = json.loads((out / "bench_spatula_batch.json").read_text())
     assert not got["complete"] and got["sizes_asked"] == [1, 2]
     assert [r["B"] for r in got["rows"]] == [1] and got["rows"][0]["P_max_nN_max"] == 8.0
+
+
+def test_the_batch_benchmark_passes_its_route_and_mesh_to_every_run(tmp_path, monkeypatch):
+    """--solver and the mesh flags reach every pull-off of bench_spatula_batch.py (the warm-up, the
+    single runs and the batches) and its JSON's ``overrides``; without them no run gets any."""
+    import warpgecko.gecko.spatula_batch as spatula_batch
+    from warpgecko.io.cli import run
+
+    seen = []
+
+    def stand_in(params, accuracy, **kw):
+        seen.append(kw)
+        return [{"status": "ok", "P_max_nN": 8.0, "iterations_all_solves": 1, "reason": ""} for _ in params]
+
+    monkeypatch.setattr(spatula_batch, "run_batch", stand_in)
+    for extra, over in (([], {}), (["--solver", "relax", "--n-pad", "40"], {"solver": "relax", "n_pad": 40})):
+        seen.clear()
+        out = tmp_path / f"r{len(extra)}"
+        argv = ["--out", str(out), "--sizes", "2", "--singles", "1", "--device", "cpu", "--quiet", *extra]
+        assert run(script("bench_spatula_batch.py").main, argv) == 0 and len(seen) == 3
+        assert all({k: kw[k] for k in kw if k not in ("device", "progress")} == over for kw in seen)
+        assert json.loads((out / "bench_spatula_batch.json").read_text())["overrides"] == over
 
 
 def test_the_batch_benchmark_compares_its_batches_with_the_same_variants_run_alone(tmp_path, monkeypatch, capsys):
