@@ -4,7 +4,7 @@
 # prepare-warp-wheel.sh) and tqdm's wheel travels in .whl/extra/. Every part is time-bounded; results
 # accumulate in /tmp/results and are packed into $OUT/results.tgz after each part, so that a call
 # cut short still returns what it finished.
-#   bash scenarios/run_on_gpu.sh mini|agree|core|bench|spatula|seta|batch [SIZES [SOLVER]]|accuracy
+#   bash scenarios/run_on_gpu.sh mini|agree|core|bench|spatula|seta|batch [SIZES [SOLVER [SINGLES]]]|accuracy
 # mini:    the CPU/GPU agreement of the cantilever and the tree, the 336- and 2000-node throughput
 # agree:   CPU/GPU agreement (cantilever, tree, the fast spatula curve, the stiff seta at 2 elements
 #          per branch; CPU runs in the background), then the relaxation throughput with kernel times
@@ -15,12 +15,14 @@
 # seta:    the stiff and the soft seta on the GPU (tip law from docs/results/spatula_paper_300)
 # batch:   the batched spatula pull-off (bench_spatula_batch.py), B = SIZES (default 4,16: B = 64 outlasts a call
 #          on an H100), fast preset, against the first 4 variants run alone; SOLVER: the preset's Newton
-#          route (newton, the default) or relaxation alone (relax)
+#          route (newton, the default) or relaxation alone (relax); SINGLES: how many variants also run
+#          alone (default 4; one relaxation-alone variant takes minutes)
 # accuracy: the accuracy sweep's reference, float32 and the three presets on the GPU
 set -uo pipefail
 stage=${1:?stage: mini, agree, core, bench, spatula, seta, batch or accuracy}
 sizes=${2:-4,16}
 solver=${3:-newton}
+singles=${4:-4}
 out=${OUT:-/tmp/gpu-out}
 keep=/tmp/results
 export PYTHONPATH=/tmp/site PYTHONUNBUFFERED=1
@@ -84,7 +86,7 @@ case $stage in
       --spatula $spatula_law --device cuda --quiet ;;
   batch)
     part 560 bench_batch_gpu python3 scenarios/bench_spatula_batch.py --out "$keep/bench_batch_gpu" --sizes "$sizes" \
-      --solver "$solver" --device cuda --quiet ;;
+      --solver "$solver" --singles "$singles" --device cuda --quiet ;;
   accuracy)  # the README's preset rows and float32 (the whole sweep's relaxation-alone families outlast a call)
     part 560 accuracy python3 scenarios/accuracy_vs_time.py --out "$keep/accuracy" --device cuda \
       --families float32,preset --quiet ;;
