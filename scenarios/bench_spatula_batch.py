@@ -140,8 +140,8 @@ def main(argv=None) -> int:
         if both:
             diff = row["singles_P_max_rel_diff"]
             line += f"; {row['over_singles']:.2f}x the mean single run, the first {len(both)} " + (
-                "equal to their single runs" if row["singles_match"] else "DIFFERENT from their single runs"
-                + (f" (P_max to {diff:.1e})" if diff is not None else ""))
+                "equal to their single runs" if row["singles_match"] else "not bit for bit their single runs"
+                + (f" (P_max to {diff:.1e} relative)" if diff is not None else ""))
         print(line, flush=True)
         write(complete=i == len(args.sizes) - 1 and not (args.bracket and singles))
     if args.bracket and singles:

@@ -307,7 +307,7 @@ def test_the_batch_benchmark_compares_its_batches_with_the_same_variants_run_alo
         first = got["rows"][0]
         assert first["over_singles"] == pytest.approx(first["per_variant_s"] / got["singles"][0]["wall_s"])
         assert got["rows"][1]["iterations_sum"] == 21
-        assert ("DIFFERENT from" in capsys.readouterr().out) is not match
+        assert ("not bit for bit their single runs" in capsys.readouterr().out) is not match
         assert got["rows"][1]["singles_P_max_rel_diff"] == pytest.approx(
             max(drift / (p.A_H / p.E) for p in mod.variants(2, 0.05, 1)), rel=1e-3, abs=1e-300)
     # --bracket: the singles again after the batches; each batch against the mean of both runs
