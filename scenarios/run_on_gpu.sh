@@ -14,7 +14,7 @@
 # spatula: the spatula curve on the GPU, relaxation alone and the Newton route, fast and default
 # seta:    the stiff and the soft seta on the GPU (tip law from docs/results/spatula_paper_300)
 # batch:   the batched spatula pull-off (bench_spatula_batch.py), B = SIZES (default 4,16: B = 64 outlasts a call
-#          on an H100), fast preset, against the first 4 variants run alone; SOLVER: the preset's Newton
+#          on an H100), fast preset, against the first SINGLES variants run alone; SOLVER: the preset's Newton
 #          route (newton, the default) or relaxation alone (relax); SINGLES: how many variants also run
 #          alone (default 4; one relaxation-alone variant takes minutes)
 # accuracy: the accuracy sweep's reference, float32 and the three presets on the GPU
