@@ -168,3 +168,42 @@ def test_copies_move_in_and_out_of_a_batch_state_as_independent_host_states(n):
     for c in range(n):
         np.testing.assert_array_equal(into.positions()[nodes[c]],
                                       x_before[nodes[c]] if c != n - 1 or n == 1 else kept[nodes[c]])
+
+
+def test_a_round_of_predictions_is_each_copy_alone_bit_for_bit():
+    """``_Batch.assemble`` evaluates a round's ``Prediction``s together (their exactness:
+    tests/test_spatula.py): each copy's guess equals, bit for bit, that prediction assembled alone
+    (a one-copy batch), whatever the other copies hold (a secant, a quadratic, a plain state,
+    None, which keeps its part); the velocities are the last state's."""
+    from warpgecko import so3
+    from warpgecko.gecko.spatula_pulloff import Prediction, _Batch
+
+    sp1 = build_spatula(COARSE, device="cpu")
+    spB = build_spatula([COARSE] * 5, device="cpu")
+    ref = sp1.scene.state()
+    x0, q0 = ref.positions(), ref.rotations()
+    rng = np.random.default_rng(11)
+
+    def state():
+        st = sp1.scene.state()
+        st.x.assign(x0 + rng.normal(size=x0.shape))
+        st.q.assign(so3.quat_mul(so3.quat_from_rotvec(0.3 * rng.normal(size=(len(q0), 3))), q0))
+        st.v.assign(rng.normal(size=x0.shape))
+        return st
+
+    quadratic = (0.5, -1.5, 2.0)
+    guesses = [Prediction(quadratic, (state(), state(), state())), Prediction((-1.0, 2.0), (state(), state())),
+               Prediction(quadratic, (state(), state(), state())), state(), None]
+    into = spB.scene.state()
+    kept = into.positions()
+    _Batch(spB.model).assemble(guesses, into)
+    nodes, frames = spB.model.copy_slices("node"), spB.model.copy_slices("frame")
+    for c, g in enumerate(guesses[:4]):
+        alone = sp1.scene.state()
+        _Batch(sp1.model).assemble([g], alone)
+        np.testing.assert_array_equal(into.positions()[nodes[c]], alone.positions())
+        np.testing.assert_array_equal(into.rotations()[frames[c]], alone.rotations())
+        last = g.states[-1] if isinstance(g, Prediction) else g
+        np.testing.assert_array_equal(into.v.numpy()[nodes[c]], last.v.numpy())
+        assert c == 3 or not np.array_equal(alone.positions(), last.positions())  # a prediction moved it
+    np.testing.assert_array_equal(into.positions()[nodes[4]], kept[nodes[4]])

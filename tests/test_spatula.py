@@ -38,7 +38,7 @@ def test_predictor_extrapolates_exactly_along_a_path_of_its_order(n_rows):
     two rows, quadratic from three; rotations about one axis) are predicted exactly; a row whose
     spacing is less than half the step is dropped (the last state alone remains)."""
     from warpgecko import so3
-    from warpgecko.gecko.spatula_pulloff import CopyProtocol, Row
+    from warpgecko.gecko.spatula_pulloff import CopyProtocol, Row, _Batch
 
     sp = build_spatula(SpatulaParams(n_pad=30, n_shaft=5), device="cpu")
     x0, q0 = sp.model.state().positions(), sp.model.state().rotations()
@@ -55,7 +55,8 @@ def test_predictor_extrapolates_exactly_along_a_path_of_its_order(n_rows):
         return Row(z, 0.0, "A-C", st, 0.0, 0.0, 0.0, 0, 0.0, "test")
 
     path = [at(z) for z in (-2.0, 0.0, 2.0)[3 - n_rows:]]
-    pred, exact = CopyProtocol._predict(path, 4.0), at(4.0).state
+    pred, exact = sp.model.state(), at(4.0).state
+    _Batch(sp.model).assemble([CopyProtocol._predict(path, 4.0)], pred)  # where a Prediction is evaluated
     assert np.abs(pred.positions() - exact.positions()).max() <= 1e-9 * np.abs(exact.positions()).max()
     dq = so3.rotvec_from_quat(so3.quat_mul(pred.rotations(), so3.quat_conj(exact.rotations())))
     assert np.abs(dq).max() <= 1e-9

@@ -138,10 +138,44 @@ def config_for(du: float, solver: str) -> PulloffConfig:
 COPY_FAILURES = (NotConverged, ValueError, ArithmeticError, np.linalg.LinAlgError)
 
 
+@dataclass(frozen=True)
+class Prediction:
+    """A predicted state (``CopyProtocol._predict``): the Lagrange extrapolation with ``weights``
+    through the one-copy ``states`` of the positions and of the rotations (as rotation vectors
+    relative to the last state's), the velocities those of the last state. It is evaluated where a
+    round's guesses are assembled (``_Batch.assemble``), every prediction of the round at once."""
+
+    weights: tuple
+    states: tuple
+
+
+def _extrapolate(preds: list[Prediction]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(positions nm, rotations) of each prediction; those through as many states in one pass."""
+    out: list = [None] * len(preds)
+    groups: dict[int, list[int]] = {}
+    for i, p in enumerate(preds):
+        groups.setdefault(len(p.weights), []).append(i)
+    for k, idx in groups.items():
+        w = np.array([preds[i].weights for i in idx])[:, :, None, None]
+        X = np.stack([[s.positions() for s in preds[i].states] for i in idx])
+        Q = np.stack([[s.rotations() for s in preds[i].states] for i in idx])
+        q = Q[:, -1]
+        x, phi = 0, 0
+        for j in range(k):
+            x = x + w[:, j] * X[:, j]
+        for j in range(k - 1):
+            phi = phi + w[:, j] * so3.rotvec_from_quat(so3.quat_mul(Q[:, j], so3.quat_conj(q)))
+        q = so3.quat_mul(so3.quat_from_rotvec(phi), q)
+        for c, i in enumerate(idx):
+            out[i] = (x[c], q[c])
+    return out
+
+
 @dataclass
 class Request:
     """What a copy's protocol asks for: the equilibrium at clamp displacement ``z`` (nm) from the
-    first of ``guesses`` or, where there are two, from the one with the smaller residual at z;
+    first of ``guesses`` (one-copy States or ``Prediction``s) or, where there are two, from the one
+    with the smaller residual at z;
     ``required``: a solve that fails ends the copy's run (else the protocol gets None: locating
     a jump); ``attraction``: the factor on the law's attraction (``ATTRACTION``); ``stop``: None or
     callable(the copy's positions, nm) -> reason, asked by a relaxation after each unconverged
@@ -244,10 +278,10 @@ class CopyProtocol:
 
     @staticmethod
     def _predict(path: list[Row], z: float):
-        """Predictor: Lagrange extrapolation in z of the positions and of the rotations (rotation
-        vectors relative to the last row's) through the branch's last rows ``path`` (up to 3:
-        quadratic; 2: the secant), an older row dropped where the step to z is more than twice its
-        spacing (the close rows of a bisection); with one row left, the last state itself."""
+        """Predictor: Lagrange extrapolation in z through the branch's last rows ``path`` (up to 3:
+        quadratic; 2: the secant; ``Prediction``), an older row dropped where the step to z is more
+        than twice its spacing (the close rows of a bisection); with one row left, the last state
+        itself."""
         last = path[-1]
         pts = [last]
         for r in reversed(path[:-1]):
@@ -258,13 +292,7 @@ class CopyProtocol:
             return last.state
         zs = [p.z for p in pts]
         w = [float(np.prod([(z - zj) / (zi - zj) for j, zj in enumerate(zs) if j != i])) for i, zi in enumerate(zs)]
-        st = last.state.copy()
-        st.x.assign(sum(wi * p.state.positions() for wi, p in zip(w, pts)))
-        q = last.state.rotations()
-        phi = sum(wi * so3.rotvec_from_quat(so3.quat_mul(p.state.rotations(), so3.quat_conj(q)))
-                  for wi, p in zip(w[:-1], pts[:-1]))
-        st.q.assign(so3.quat_mul(so3.quat_from_rotvec(phi), q))
-        return st
+        return Prediction(tuple(w), tuple(p.state for p in pts))
 
     def _step(self, path: list[Row], z: float, branch: str):
         """(generator) The step to z: from the prediction (``_predict``), unless the last state
@@ -501,16 +529,24 @@ class _Batch:
         self.nodes, self.frames = model.copy_slices("node"), model.copy_slices("frame")
 
     def assemble(self, states: list, into: State) -> None:
-        """``into`` <- the copies' states (None: keep that copy's part of ``into``)."""
+        """``into`` <- the copies' states or ``Prediction``s (None: keep that copy's part of ``into``)."""
+        pred = [c for c, st in enumerate(states) if isinstance(st, Prediction)]
+        value = dict(zip(pred, _extrapolate([states[c] for c in pred])))
+        base = [st.states[-1] if c in value else st for c, st in enumerate(states)]
         if self.model.n_copies == 1:
-            if states[0] is not None:
-                into.assign(states[0])
+            if base[0] is not None:
+                into.assign(base[0])
+                if value:
+                    into.x.assign(value[0][0])
+                    into.q.assign(value[0][1])
             return
         for name, slices in (("x", self.nodes), ("v", self.nodes), ("q", self.frames), ("w", self.frames)):
             arr = getattr(into, name)
             h = arr.numpy()
-            for sl, st in zip(slices, states):
-                if st is not None:
+            for c, (sl, st) in enumerate(zip(slices, base)):
+                if c in value and name in ("x", "q"):
+                    h[sl] = value[c][name == "q"]
+                elif st is not None:
                     h[sl] = getattr(st, name).numpy()
             arr.assign(h)
 
