@@ -551,11 +551,14 @@ class _Batch:
             arr.assign(h)
 
     def split(self, state: State, copies) -> dict:
-        """One-copy States of ``copies`` of ``state``."""
+        """One-copy States of ``copies`` of ``state``: views of one host copy of each field (a copy's
+        arrays share no element with another copy's, nor with ``state``)."""
         if self.model.n_copies == 1:
             return {0: state.to("cpu")} if 0 in copies else {}
-        hs = {k: getattr(state, k).numpy() for k in ("x", "v", "q", "w")}
-        return {c: State(*(wp.array(hs[k][sl], dtype=getattr(state, k).dtype, device="cpu")
+        arrays = {k: getattr(state, k) for k in ("x", "v", "q", "w")}
+        # one host copy per field (on the CPU numpy() is a view of ``state``, on a GPU a transfer)
+        hs = {k: a.numpy().copy() if a.device.is_cpu else a.numpy() for k, a in arrays.items()}
+        return {c: State(*(wp.array(hs[k][sl], dtype=arrays[k].dtype, device="cpu", copy=False)
                            for k, sl in (("x", self.nodes[c]), ("q", self.frames[c]), ("v", self.nodes[c]),
                                          ("w", self.frames[c])))) for c in copies}
 
