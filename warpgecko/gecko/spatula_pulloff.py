@@ -149,8 +149,9 @@ class Prediction:
     states: tuple
 
 
-def _extrapolate(preds: list[Prediction]) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(positions nm, rotations) of each prediction; those through as many states in one pass."""
+def _extrapolate(preds: list[Prediction]) -> list[dict[str, np.ndarray]]:
+    """Each prediction's fields {"x": positions (nm), "q": rotations}; those through as many states
+    in one pass."""
     out: list = [None] * len(preds)
     groups: dict[int, list[int]] = {}
     for i, p in enumerate(preds):
@@ -167,7 +168,7 @@ def _extrapolate(preds: list[Prediction]) -> list[tuple[np.ndarray, np.ndarray]]
             phi = phi + w[:, j] * so3.rotvec_from_quat(so3.quat_mul(Q[:, j], so3.quat_conj(q)))
         q = so3.quat_mul(so3.quat_from_rotvec(phi), q)
         for c, i in enumerate(idx):
-            out[i] = (x[c], q[c])
+            out[i] = {"x": x[c], "q": q[c]}
     return out
 
 
@@ -531,21 +532,20 @@ class _Batch:
     def assemble(self, states: list, into: State) -> None:
         """``into`` <- the copies' states or ``Prediction``s (None: keep that copy's part of ``into``)."""
         pred = [c for c, st in enumerate(states) if isinstance(st, Prediction)]
-        value = dict(zip(pred, _extrapolate([states[c] for c in pred])))
-        base = [st.states[-1] if c in value else st for c, st in enumerate(states)]
+        fields = dict(zip(pred, _extrapolate([states[c] for c in pred])))  # a prediction's x and q
+        base = [st.states[-1] if c in fields else st for c, st in enumerate(states)]  # and the rest
         if self.model.n_copies == 1:
             if base[0] is not None:
                 into.assign(base[0])
-                if value:
-                    into.x.assign(value[0][0])
-                    into.q.assign(value[0][1])
+                for name, h in fields.get(0, {}).items():
+                    getattr(into, name).assign(h)
             return
         for name, slices in (("x", self.nodes), ("v", self.nodes), ("q", self.frames), ("w", self.frames)):
             arr = getattr(into, name)
             h = arr.numpy()
             for c, (sl, st) in enumerate(zip(slices, base)):
-                if c in value and name in ("x", "q"):
-                    h[sl] = value[c][name == "q"]
+                if name in fields.get(c, {}):
+                    h[sl] = fields[c][name]
                 elif st is not None:
                     h[sl] = getattr(st, name).numpy()
             arr.assign(h)
