@@ -9,6 +9,8 @@ Every route with its defaults -- Newton through ``follow`` (10 load steps), the 
 a fine-mesh Newton reference that falls at second order over three meshes, or (relaxation alone,
 where the explicit scheme needs millions of iterations) says so within a bounded number of chunks.
 """
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -16,6 +18,8 @@ from warpgecko import Newton, Relaxation, RelaxThenNewton
 from warpgecko.protocol import follow
 from warpgecko.solvers.route import solver_route
 from warpgecko.verification import CASES, L, bend45, curved, default_routes, diameter_for_ratio, mixed, straight
+
+DATA = Path(__file__).parent / "data"
 
 
 @pytest.fixture(scope="module")
@@ -232,3 +236,46 @@ def test_a_landing_far_above_the_best_residual_is_not_judged_too_slow():
     assert "too slow" in relax._gives_up([(int(i), float(p)) for i, p in zip(its, level)], 2_000_000)
     decay = [(int(i), float(3e7 * np.exp(-1e-7 * i))) for i in its]
     assert "too slow" in relax._gives_up(decay, 2_000_000)
+
+
+def test_a_jump_leaving_a_near_equilibrium_is_not_judged_stagnated():
+    """The marks of a GPU batch's relaxation (the bench's variant 40, B = 64, relaxation alone: the
+    step past the jump-off, u = 186 nm; docs/benchmarks.md, 2026-12-25; the CPU's single run of
+    the variant stopped there too): p fell to 4.3 at the ghost of the fold just passed, rose by
+    four orders as the pad let go and the spatula sprang 56 nm, and was falling again when the old
+    rule called it stagnated (no new best in 12 chunks, the best within STALL_RATIO). Stagnation is
+    hovering within STALL_RATIO of the tolerances: that solve goes on; a hover still stops."""
+    from warpgecko.solvers.relaxation import STALL_RATIO
+
+    marks = [tuple(m) for m in np.load(DATA / "spatula_jump_start.npz")["marks"]]
+    assert len(marks) == 21 and min(p for _, p in marks) <= STALL_RATIO < max(p for _, p in marks[-13:])
+    scene, _ = straight(20)
+    relax = Relaxation(scene, chunk=4000, window=12)
+    assert relax._gives_up(marks, 2_000_000) == ""
+    hover = [(0, 50.0), (4000, 1.1)] + [(4000 * i, 1.3 + 0.2 * (i % 2)) for i in range(2, 21)]
+    assert "stagnated" in relax._gives_up(hover, 2_000_000)
+
+
+def test_the_spatula_lands_from_the_unstable_start_it_was_stopped_at():
+    """The same solve from its captured start (variant 40's copy state and clamp displacement;
+    fast preset, relaxation alone as the route builds it) on the CPU: it converges, on a state
+    past the jump-off (some node moved > 20 nm) that Newton's error estimate confirms as an
+    equilibrium. The old rule stopped it at 80 000 iterations, 55 nm into the jump."""
+    from warpgecko.gecko.presets import spatula_settings
+    from warpgecko.gecko.spatula import SpatulaParams, build_spatula
+    from warpgecko.solvers.route import route_settings
+
+    d = np.load(DATA / "spatula_jump_start.npz")
+    settings = spatula_settings("fast", solver="relax")
+    p = SpatulaParams(A_H=float(d["A_H"]), E=float(d["E"]), n_pad=settings["n_pad"], n_shaft=settings["n_shaft"])
+    sp = build_spatula([p], device="cpu")
+    relax = solver_route(sp.scene, **route_settings(settings))
+    state, ctl = sp.scene.state(), sp.scene.control()
+    state.x.assign(d["x"])
+    state.q.assign(d["q"])
+    ctl.set_displacement(d["u"][None, :])
+    ctl.set_activation("attraction", float(d["attraction"]))
+    res = relax.solve(state, ctl)
+    assert res.converged, res.message
+    assert np.abs(res.state.positions() - d["x"]).max() > 20.0
+    assert Newton(sp.scene).error_estimate(res.state, ctl).max() <= 1e-6

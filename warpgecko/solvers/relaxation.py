@@ -36,8 +36,10 @@ that meets a non-finite force or a residual growing by 1e6 is rolled back and re
 with heavier masses.
 
 The solve gives up, with ``converged == False`` and the reason, where the stopping rule's worst
-ratio p = max(r/tol, e/disp_tol) made no new best over the last ``window`` chunks while within
-STALL_RATIO of the tolerances (stagnation: hovering at what round-off lets the scene resolve), or
+ratio p = max(r/tol, e/disp_tol) made no new best over the last ``window`` chunks while staying
+within STALL_RATIO of the tolerances (stagnation: hovering at what round-off lets the scene
+resolve; a p that rises out of that band is a jump under way: past a fold the state lingers
+near the fold's ghost, where p dips, before it springs away, and that solve goes on), or
 where ln p follows a smooth trend over those chunks that would need more iterations than
 ``max_iter`` allows (too slow: the explicit scheme needs about sqrt(cond(M^-1 K)) iterations per
 e-fold, and slender, nearly inextensible or mixed-stiffness rods make that condition number huge).
@@ -282,9 +284,10 @@ class Relaxation:
     def _gives_up(self, marks, max_iter: int) -> str:
         """Reason to stop early, or '': ``marks`` holds (iterations, progress ratio p) after each
         chunk (p <= 1: converged); judged over the last ``window`` chunks. Stagnation: no new best p
-        while the best is within STALL_RATIO of the tolerances (hovering at what round-off lets
-        this scene resolve). Too slow: ln p smooth (within SMOOTH of a straight line in the
-        iterations: a steady decay, unlike a pad sliding and zipping, whose residual jumps by
+        while p stays within STALL_RATIO of the tolerances (hovering at what round-off lets this
+        scene resolve; a p that left that band, a state springing away from the ghost of a fold it
+        passed, a jump, is not hovering). Too slow: ln p smooth (within SMOOTH of a straight line
+        in the iterations: a steady decay, unlike a pad sliding and zipping, whose residual jumps by
         orders of magnitude) and that line, extrapolated, not reaching p = 1 within ``max_iter``;
         never while p stands more than TRANSIT times above its best (a jump's landing in progress,
         e.g. a pad zipping smoothly on a coarse mesh)."""
@@ -294,7 +297,7 @@ class Relaxation:
         its = np.array([it for it, _ in marks], dtype=float)
         ps = np.array([p for _, p in marks])
         span = int(its[-1] - its[-w - 1])
-        if ps[-w:].min() >= ps[:-w].min() and ps[:-w].min() <= STALL_RATIO:
+        if ps[-w:].min() >= ps[:-w].min() and ps[-w - 1:].max() <= STALL_RATIO:
             return (f"stagnated: no progress in the last {w} chunks ({span} iterations) within a factor "
                     f"{ps[:-w].min():.3g} of the tolerances ({self.tolerances}); they may lie below what "
                     "round-off lets this scene resolve")
