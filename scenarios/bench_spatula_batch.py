@@ -11,7 +11,7 @@ holds (the first min(B, --singles): ``over_singles``; below 1 the batch is worth
 their single runs' P_max bit for bit and took as many solver iterations (``singles_match``; on a
 GPU the block reductions sum a copy's DOFs in an order that depends on where it lies in the batch,
 so expect round-off: ``singles_P_max_rel_diff`` is the largest relative difference). Also
-reported: how many copies failed, the batch's P_max range and the iterations of all its copies'
+reported: how many copies failed and which (``failed_variants``, their indices), the batch's P_max range and the iterations of all its copies'
 solves (relaxation iterations, implicit steps, Newton iterations; ``iterations_all_solves`` of
 ``spatula_pulloff.summary``: a jump's bisection's failed solves included). With --bracket the
 single runs are repeated after the batches (``singles_after``, and whether they repeat the first
@@ -133,9 +133,11 @@ def main(argv=None) -> int:
                      "iterations_sum": sum(r["iterations_all_solves"] for r in ok),
                      "failed": B - len(ok),
                      "reasons": sorted({r["reason"][:200] for r in out if r["status"] != "ok"}),
+                     "failed_variants": [i for i, r in enumerate(out) if r["status"] != "ok"],
                      "P_max_nN_min": min(P, default=None), "P_max_nN_max": max(P, default=None)})
         row = rows[-1]
         line = f"B={B:4d}: {wall:8.1f} s, {wall / B:7.2f} s per variant, {B - len(ok)} failed"
+        line += f" (variants {', '.join(map(str, row['failed_variants']))})" if row["failed_variants"] else ""
         line += f", P_max {min(P):.4f} .. {max(P):.4f} nN" if P else ""
         if both:
             diff = row["singles_P_max_rel_diff"]

@@ -325,6 +325,27 @@ def test_the_batch_benchmark_compares_its_batches_with_the_same_variants_run_alo
     assert row["singles_repeat_match"] is True
 
 
+def test_the_batch_benchmark_names_the_variants_that_failed(tmp_path, monkeypatch, capsys):
+    """A batch row lists the indices of its failed copies (``failed_variants``) and the printed
+    line names them, so that a failure seen in a large batch can be rerun alone."""
+    import warpgecko.gecko.spatula_batch as spatula_batch
+    from warpgecko.io.cli import run
+
+    mod = script("bench_spatula_batch.py")
+    bad = mod.variants(3, 0.05, 1)[1]
+
+    def stand_in(params, accuracy, **kw):
+        return [{"status": "failed", "reason": "NotConverged: stand-in"} if p == bad else
+                {"status": "ok", "P_max_nN": 1.0, "iterations_all_solves": 1, "reason": ""} for p in params]
+
+    monkeypatch.setattr(spatula_batch, "run_batch", stand_in)
+    out = tmp_path / "b"
+    assert run(mod.main, ["--out", str(out), "--sizes", "1,3", "--singles", "0", "--device", "cpu", "--quiet"]) == 0
+    rows = json.loads((out / "bench_spatula_batch.json").read_text())["rows"]
+    assert [(r["failed"], r["failed_variants"]) for r in rows] == [(0, []), (1, [1])]
+    assert "1 failed (variants 1)" in capsys.readouterr().out
+
+
 def test_an_interrupted_accuracy_sweep_keeps_the_runs_it_finished(tmp_path, monkeypatch, capsys):
     """accuracy_vs_time.py writes after every run: Ctrl-C during the third setting leaves the
     reference and the second, with their errors, marked incomplete; the finished sweep writes all,

@@ -663,7 +663,8 @@ def solve_requests(spatula, solver, req: list, work, ctl, cfg: PulloffConfig, ba
             out[c] = Row(r.z, P, r.branch, states[c], adhered, front, gap, int(res.copy_iterations[c]),
                          float(res.residual[c]), methods[c], r.attraction)
         elif r.required:
-            out[c] = NotConverged(f"{methods[c]} failed at clamp displacement {r.z:.4f} nm ({r.branch}): "
+            out[c] = NotConverged(f"{methods[c]} failed at clamp displacement {r.z:.4f} nm from the initial "
+                                  f"clamp height ({r.branch}; the CSV's u is from state B): "
                                   f"{res.copy_reason[c]}")
     return out
 
