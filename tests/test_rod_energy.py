@@ -112,3 +112,14 @@ def test_branched_rest_shape_is_stress_free():
     assert np.abs(f.numpy()).max() < 1e-14 * EA
     assert np.abs(tau.numpy()).max() < 1e-14 * EA * 400.0
     assert abs(scene.energy(st, ctl).sum()) < 1e-20 * EA * 400.0
+
+
+def test_spin_between_inverts_the_spatial_perturbation(rng):
+    """so3.spin_between(a, b) is the spin dtheta with a = exp(dtheta) b (the convention of every
+    perturbation, predictor and continuation step), for rotations up to just below pi and for
+    nearly equal ones."""
+    b = so3.quat_from_rotvec(rng.normal(size=(50, 3)))
+    phi = rng.normal(size=(50, 3))
+    phi *= (np.linspace(1e-10, 3.1, 50) / np.linalg.norm(phi, axis=1))[:, None]
+    a = so3.quat_mul(so3.quat_from_rotvec(phi), b)
+    assert np.allclose(so3.spin_between(a, b), phi, rtol=1e-9, atol=1e-15)

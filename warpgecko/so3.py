@@ -43,6 +43,12 @@ def rotvec_from_quat(q: np.ndarray) -> np.ndarray:
     return v * ratio
 
 
+def spin_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The spatial spin (rotation vector, rad) that takes b to a, a = exp(dtheta) b, for arrays of
+    quaternions (..., 4): the perturbation convention of the module docstring."""
+    return rotvec_from_quat(quat_mul(a, quat_conj(b)))
+
+
 def quat_from_matrix(R: np.ndarray) -> np.ndarray:
     """Unit quaternion of a proper rotation matrix (columns = rotated basis vectors)."""
     R = np.asarray(R, dtype=float)

@@ -165,7 +165,7 @@ def _extrapolate(preds: list[Prediction]) -> list[dict[str, np.ndarray]]:
         for j in range(k):
             x = x + w[:, j] * X[:, j]
         for j in range(k - 1):
-            phi = phi + w[:, j] * so3.rotvec_from_quat(so3.quat_mul(Q[:, j], so3.quat_conj(q)))
+            phi = phi + w[:, j] * so3.spin_between(Q[:, j], q)
         q = so3.quat_mul(so3.quat_from_rotvec(phi), q)
         for c, i in enumerate(idx):
             out[i] = {"x": x[c], "q": q[c]}

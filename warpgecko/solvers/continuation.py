@@ -148,7 +148,7 @@ class Continuation:
             qs.append(st.rotations())
             gs.append(self._g(st, control))
         dc = [np.concatenate([(xs[k + 1] - xs[k]).ravel(),
-                              so3.rotvec_from_quat(so3.quat_mul(qs[k + 1], so3.quat_conj(qs[k]))).ravel()])
+                              so3.spin_between(qs[k + 1], qs[k]).ravel()])
               for k in range(2)]
         # the explicit part: the forces at the clamp of u + 1 under the control of u + 1 and u
         self._set(st, control, u + 1)
@@ -199,7 +199,7 @@ class Continuation:
     def _offset(self, state, base) -> np.ndarray:
         """z(state) - z(base) on the free DOFs, nm (rotations x frame length)."""
         dx = state.positions() - base.positions()
-        dth = so3.rotvec_from_quat(so3.quat_mul(state.rotations(), so3.quat_conj(base.rotations())))
+        dth = so3.spin_between(state.rotations(), base.rotations())
         return np.concatenate([dx.ravel(), dth.ravel()])[self.free] * self.S
 
     def _dot(self, a, b) -> float:

@@ -304,7 +304,7 @@ class Newton:
         sc.apply_constraints(st, control)
         x_new, q_new = st.positions(), st.rotations()
         dc = np.concatenate([(x_new - x_old).ravel(),
-                             so3.rotvec_from_quat(so3.quat_mul(q_new, so3.quat_conj(q_old))).ravel()])
+                             so3.spin_between(q_new, q_old).ravel()])
         moved = self._per_dof.any(np.abs(dc) > 0.0)
         pred = todo & moved
         if pred.any():
