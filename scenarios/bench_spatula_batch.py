@@ -11,9 +11,10 @@ holds (the first min(B, --singles): ``over_singles``; below 1 the batch is worth
 their single runs' P_max bit for bit and took as many solver iterations (``singles_match``; on a
 GPU the block reductions sum a copy's DOFs in an order that depends on where it lies in the batch,
 so expect round-off: ``singles_P_max_rel_diff`` is the largest relative difference). Also
-reported: how many copies failed and which (``failed_variants``, their indices), the batch's P_max range and the iterations of all its copies'
-solves (relaxation iterations, implicit steps, Newton iterations; ``iterations_all_solves`` of
-``spatula_pulloff.summary``: a jump's bisection's failed solves included). With --bracket the
+reported: how many copies failed and which (``failed_variants``, their indices), the batch's
+P_max range and the iterations of all its copies' solves (relaxation iterations, implicit steps,
+Newton iterations; ``iterations_all_solves`` of ``spatula_pulloff.summary``: a jump's
+bisection's failed solves included). With --bracket the
 single runs are repeated after the batches (``singles_after``, and whether they repeat the first
 runs' P_max and iterations: ``singles_repeat_match``) and ``over_singles`` compares with the mean of
 both runs of each variant (``over_singles_first_pass``: with the first runs alone), so that a
