@@ -147,6 +147,21 @@ def test_very_soft_spatula_converges_or_says_it_did_not():
             s.protocol.solve(-10.0, s.sp.model.state(), "approach")
 
 
+def test_a_failed_protocol_solve_names_its_u_from_state_b(spatula):
+    """A required solve of the protocol that does not converge raises a NotConverged that names its
+    clamp displacement from the initial clamp height and, once state B is known, its u from B (the
+    CSV's abscissa): a relaxation allowed 4 iterations from the free spatula."""
+    from warpgecko.gecko.spatula_pulloff import Request, solve_requests
+
+    sp = spatula.sp
+    relax = Relaxation(sp.scene, tol=TOL, max_iter=4, chunk=4)
+    for z_B, says in ((None, "(approach)"), (-160.0, "(A-C, u = 10.0000 nm from state B)")):
+        req = Request(-150.0, (sp.scene.state(),), "approach" if z_B is None else "A-C", True, 1.0, z_B=z_B)
+        row, = solve_requests(sp, relax, [req], sp.scene.state(), sp.scene.control(), spatula.protocol.cfg)
+        assert isinstance(row, NotConverged), row
+        assert "failed at clamp displacement -150.0000 nm from the initial clamp height " + says in str(row)
+
+
 def test_float32_is_refused_where_its_round_off_cannot_reach_the_tolerance():
     sp32 = build_spatula(COARSE, dtype="float32", device="cpu")
     with pytest.raises(ValueError, match="round-off floor"):

@@ -181,7 +181,9 @@ class Request:
     a jump); ``attraction``: the factor on the law's attraction (``ATTRACTION``); ``stop``: None or
     callable(the copy's positions, nm) -> reason, asked by a relaxation after each unconverged
     chunk: a non-empty reason ends the copy's solve there, not converged (``Relaxation.solve``);
-    ``newton_only``: the Newton route solves it by Newton first alone (``RelaxThenNewton.solve``)."""
+    ``newton_only``: the Newton route solves it by Newton first alone (``RelaxThenNewton.solve``);
+    ``z_B``: the clamp displacement of state B (nm) once the protocol has found it, else None (a
+    failure names its u = z - z_B, the CSV's abscissa)."""
 
     z: float
     guesses: tuple
@@ -190,6 +192,7 @@ class Request:
     attraction: float
     stop: object = None
     newton_only: bool = False
+    z_B: float | None = None
 
 
 class CopyProtocol:
@@ -204,6 +207,7 @@ class CopyProtocol:
         self.attraction = 1.0
         self._bar = bar
         self._phase_z = {}  # clamp displacement of the first solve of each phase of the bar, nm
+        self.z_B = None  # clamp displacement of state B (nm), once found
 
     # ------------------------------------------------------------------ one equilibrium
     def solve(self, z: float, guess, branch: str, required: bool = True, alternative=None, stop=None,
@@ -214,7 +218,7 @@ class CopyProtocol:
         relaxation after each unconverged chunk (``Request.stop``); ``newton_only``: see
         ``Request``."""
         guesses = (guess,) if alternative is None else (guess, alternative)
-        row = yield Request(float(z), guesses, branch, required, self.attraction, stop, newton_only)
+        row = yield Request(float(z), guesses, branch, required, self.attraction, stop, newton_only, self.z_B)
         if row is not None and self._bar is not None:
             self._tick(branch, z, f"{branch} z={z:8.2f} nm P={row.P:7.3f} nN it={row.iterations}")
         return row
@@ -379,6 +383,7 @@ class CopyProtocol:
         t0 = time.perf_counter()
         cfg, p = self.cfg, self.p
         self._phase_z = {}
+        self.z_B = None
         rows = [(yield from self.solve(0.0, state, "approach"))]
         # 1. approach until zipped
         floor = -self.clamp_height0 + 0.05 * p.L_sp
@@ -389,7 +394,7 @@ class CopyProtocol:
         approach = rows
         # 2. state B: P = 0 on the adhered branch
         B = yield from self._find_zero(rows[-1])
-        z_B = B.z
+        z_B = self.z_B = B.z
         out = [r for r in approach]
         B.branch = "B"
         out.append(B)
@@ -663,9 +668,9 @@ def solve_requests(spatula, solver, req: list, work, ctl, cfg: PulloffConfig, ba
             out[c] = Row(r.z, P, r.branch, states[c], adhered, front, gap, int(res.copy_iterations[c]),
                          float(res.residual[c]), methods[c], r.attraction)
         elif r.required:
+            u = "" if r.z_B is None else f", u = {r.z - r.z_B:.4f} nm from state B"
             out[c] = NotConverged(f"{methods[c]} failed at clamp displacement {r.z:.4f} nm from the initial "
-                                  f"clamp height ({r.branch}; the CSV's u is from state B): "
-                                  f"{res.copy_reason[c]}")
+                                  f"clamp height ({r.branch}{u}): {res.copy_reason[c]}")
     return out
 
 
