@@ -120,6 +120,7 @@ def main(argv=None) -> int:
     for i, B in enumerate(args.sizes):
         out, wall = timed(variants(B, args.cv, args.seed))
         ok = [r for r in out if r["status"] == "ok"]
+        failed = [v for v, r in enumerate(out) if r["status"] != "ok"]  # the failed variants' indices
         P = [r["P_max_nN"] for r in ok]
         first = rows[0]["per_variant_s"] if rows else wall / B
         both = singles[:B]  # the variants of this batch that also ran alone
@@ -132,13 +133,13 @@ def main(argv=None) -> int:
                      "singles_P_max_rel_diff": max((abs(r["P_max_nN"] / s["P_max_nN"] - 1.0) for r, s in zip(out, both)
                                                     if r.get("P_max_nN") and s["P_max_nN"]), default=None),
                      "iterations_sum": sum(r["iterations_all_solves"] for r in ok),
-                     "failed": B - len(ok),
-                     "reasons": sorted({r["reason"][:200] for r in out if r["status"] != "ok"}),
-                     "failed_variants": [i for i, r in enumerate(out) if r["status"] != "ok"],
+                     "failed": len(failed),
+                     "reasons": sorted({out[v]["reason"][:200] for v in failed}),
+                     "failed_variants": failed,
                      "P_max_nN_min": min(P, default=None), "P_max_nN_max": max(P, default=None)})
         row = rows[-1]
-        line = f"B={B:4d}: {wall:8.1f} s, {wall / B:7.2f} s per variant, {B - len(ok)} failed"
-        line += f" (variants {', '.join(map(str, row['failed_variants']))})" if row["failed_variants"] else ""
+        line = f"B={B:4d}: {wall:8.1f} s, {wall / B:7.2f} s per variant, {len(failed)} failed"
+        line += f" (variants {', '.join(map(str, failed))})" if failed else ""
         line += f", P_max {min(P):.4f} .. {max(P):.4f} nN" if P else ""
         if both:
             diff = row["singles_P_max_rel_diff"]

@@ -238,7 +238,7 @@ def test_a_landing_far_above_the_best_residual_is_not_judged_too_slow():
     assert "too slow" in relax._gives_up(decay, 2_000_000)
 
 
-def test_a_jump_leaving_a_near_equilibrium_is_not_judged_stagnated():
+def test_a_jump_off_past_its_folds_ghost_is_not_judged_stagnated():
     """The marks of a GPU batch's relaxation (the bench's variant 40, B = 64, relaxation alone: the
     step past the jump-off, u = 186 nm; docs/benchmarks.md, 2026-12-25; the CPU's single run of
     the variant stopped there too): p fell to 4.3 at the ghost of the fold just passed, rose by
@@ -256,11 +256,12 @@ def test_a_jump_leaving_a_near_equilibrium_is_not_judged_stagnated():
     assert "stagnated" in relax._gives_up(hover, 2_000_000)
 
 
-def test_the_spatula_lands_from_the_unstable_start_it_was_stopped_at():
+def test_the_spatula_lands_past_the_jump_off_from_where_it_was_stopped():
     """The same solve from its captured start (variant 40's copy state and clamp displacement;
     fast preset, relaxation alone as the route builds it) on the CPU: it converges, on a state
     past the jump-off (some node moved > 20 nm) that Newton's error estimate confirms as an
     equilibrium. The old rule stopped it at 80 000 iterations, 55 nm into the jump."""
+    from warpgecko.effects.adhesion import ATTRACTION
     from warpgecko.gecko.presets import spatula_settings
     from warpgecko.gecko.spatula import SpatulaParams, build_spatula
     from warpgecko.solvers.route import route_settings
@@ -274,7 +275,7 @@ def test_the_spatula_lands_from_the_unstable_start_it_was_stopped_at():
     state.x.assign(d["x"])
     state.q.assign(d["q"])
     ctl.set_displacement(d["u"][None, :])
-    ctl.set_activation("attraction", float(d["attraction"]))
+    ctl.set_activation(ATTRACTION, float(d["attraction"]))
     res = relax.solve(state, ctl)
     assert res.converged, res.message
     assert np.abs(res.state.positions() - d["x"]).max() > 20.0

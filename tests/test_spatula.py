@@ -58,7 +58,7 @@ def test_predictor_extrapolates_exactly_along_a_path_of_its_order(n_rows):
     pred, exact = sp.model.state(), at(4.0).state
     _Batch(sp.model).assemble([CopyProtocol._predict(path, 4.0)], pred)  # where a Prediction is evaluated
     assert np.abs(pred.positions() - exact.positions()).max() <= 1e-9 * np.abs(exact.positions()).max()
-    dq = so3.rotvec_from_quat(so3.quat_mul(pred.rotations(), so3.quat_conj(exact.rotations())))
+    dq = so3.spin_between(pred.rotations(), exact.rotations())
     assert np.abs(dq).max() <= 1e-9
     assert CopyProtocol._predict(path, 2.0 + 4.5 * (n_rows - 1)) is path[-1].state  # beyond twice the spacing
 
