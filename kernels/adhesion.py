@@ -50,6 +50,9 @@ def adhesion(dtype, consistent: bool, exact: bool) -> SimpleNamespace:
     t = types(dtype)
     vec3, quat = t.vec3, t.quat
     taylor = dtype(TAYLOR)
+    # the law's constant divisors as reciprocals: a product costs a fraction of a division
+    c3, c5, c6, c12, c24, c30, c45, c48 = (dtype(1.0 / k) for k in (3, 5, 6, 12, 24, 30, 45, 48))
+    c120, c360, c480, c1920, c2520 = (dtype(1.0 / k) for k in (120, 360, 480, 1920, 2520))
     Live = live_type(dtype)
 
     @wp.struct
@@ -71,22 +74,26 @@ def adhesion(dtype, consistent: bool, exact: bool) -> SimpleNamespace:
         if d < dc:
             e = d - dc
             dd = dc
-        rho = r0 / dd
-        r1 = lam * rho
-        r3 = r1 * rho * rho
-        r9 = rho * rho * rho * rho * rho * rho * rho * rho * rho
         inv = dtype(1.0) / dd
-        V = a * r0 * r0 * (r9 / (rho * rho) / dtype(2520.0) - r1 / dtype(6.0))
-        U = a * r0 * (r1 * rho / dtype(6.0) - r9 / rho / dtype(360.0))
-        T = a * (r9 / dtype(45.0) - r3 / dtype(3.0))
-        T1 = a * inv * (r3 - r9 / dtype(5.0))
+        rho = r0 * inv
+        rho2 = rho * rho
+        rho4 = rho2 * rho2
+        r1 = lam * rho
+        r3 = r1 * rho2
+        r7 = rho4 * rho2 * rho
+        r8 = rho4 * rho4
+        r9 = r8 * rho
+        V = a * r0 * r0 * (r7 * c2520 - r1 * c6)
+        U = a * r0 * (r1 * rho * c6 - r8 * c360)
+        T = a * (r9 * c45 - r3 * c3)
+        T1 = a * inv * (r3 - r9 * c5)
         T2 = a * inv * inv * (dtype(2.0) * r9 - dtype(4.0) * r3)
         T3 = a * inv * inv * inv * (dtype(20.0) * r3 - dtype(22.0) * r9)
         T4 = a * inv * inv * inv * inv * (dtype(264.0) * r9 - dtype(120.0) * r3)
         if d < dc:
             e2 = e * e
-            V = V + U * e + dtype(0.5) * T * e2 + T1 * e2 * e / dtype(6.0) + T2 * e2 * e2 / dtype(24.0)
-            U = U + T * e + dtype(0.5) * T1 * e2 + T2 * e2 * e / dtype(6.0)
+            V = V + U * e + dtype(0.5) * T * e2 + T1 * e2 * e * c6 + T2 * e2 * e2 * c24
+            U = U + T * e + dtype(0.5) * T1 * e2 + T2 * e2 * e * c6
             T = T + T1 * e + dtype(0.5) * T2 * e2
             T1 = T1 + T2 * e
             T3 = dtype(0.0)
@@ -109,28 +116,29 @@ def adhesion(dtype, consistent: bool, exact: bool) -> SimpleNamespace:
         if delta < taylor * scale:
             V, U, T, T1, T2, T3, T4 = lj_law(z, a, r0, dc, lam)
             d2 = delta * delta
-            B = U + d2 * T1 / dtype(6.0) + d2 * d2 * T3 / dtype(120.0)
-            A = T + d2 * T2 / dtype(6.0) + d2 * d2 * T4 / dtype(120.0)
-            A1 = T1 + d2 * T3 / dtype(6.0)
-            A2 = T2 + d2 * T4 / dtype(6.0)
+            B = U + d2 * T1 * c6 + d2 * d2 * T3 * c120
+            A = T + d2 * T2 * c6 + d2 * d2 * T4 * c120
+            A1 = T1 + d2 * T3 * c6
+            A2 = T2 + d2 * T4 * c6
             A3 = T3
             A4 = T4
-            Bd = delta * T1 / dtype(3.0) + d2 * delta * T3 / dtype(30.0)
-            Ad = delta * T2 / dtype(3.0) + d2 * delta * T4 / dtype(30.0)
-            A2d = delta * T4 / dtype(3.0)
+            Bd = delta * T1 * c3 + d2 * delta * T3 * c30
+            Ad = delta * T2 * c3 + d2 * delta * T4 * c30
+            A2d = delta * T4 * c3
         else:
             Vm, Um, Tm, T1m, T2m, T3m, T4m = lj_law(z - delta, a, r0, dc, lam)
             Vp, Up, Tp, T1p, T2p, T3p, T4p = lj_law(z + delta, a, r0, dc, lam)
-            s = dtype(0.5) / delta
+            inv = dtype(1.0) / delta
+            s = dtype(0.5) * inv
             B = (Vp - Vm) * s
             A = (Up - Um) * s
             A1 = (Tp - Tm) * s
             A2 = (T1p - T1m) * s
             A3 = (T2p - T2m) * s
             A4 = (T3p - T3m) * s
-            Bd = (Up + Um) * s - B / delta
-            Ad = (Tp + Tm) * s - A / delta
-            A2d = (T2p + T2m) * s - A2 / delta
+            Bd = (Up + Um) * s - B * inv
+            Ad = (Tp + Tm) * s - A * inv
+            A2d = (T2p + T2m) * s - A2 * inv
         return B, A, A1, A2, A3, A4, Bd, Ad, A2d
 
     @wp.func
@@ -148,19 +156,20 @@ def adhesion(dtype, consistent: bool, exact: bool) -> SimpleNamespace:
         if wp.abs(dz) < taylor * scale:
             B, A, A1, A2, A3, A4, Bd, Ad, A2d = slab(dtype(0.5) * (zi + zj), delta, a, r0, dc, lam, scale)
             d2 = dz * dz
-            DD = A + A2 * d2 / dtype(24.0) + A4 * d2 * d2 / dtype(1920.0)
-            even = dtype(0.5) * A1 + A3 * d2 / dtype(48.0)
-            odd = A2 * dz / dtype(12.0) + A4 * d2 * dz / dtype(480.0)
+            DD = A + A2 * d2 * c24 + A4 * d2 * d2 * c1920
+            even = dtype(0.5) * A1 + A3 * d2 * c48
+            odd = A2 * dz * c12 + A4 * d2 * dz * c480
             Dj = even + odd
             Di = even - odd
-            Dd = Ad + A2d * d2 / dtype(24.0)
+            Dd = Ad + A2d * d2 * c24
         else:
             Bi, Ai, A1i, A2i, A3i, A4i, Bdi, Adi, A2di = slab(zi, delta, a, r0, dc, lam, scale)
             Bj, Aj, A1j, A2j, A3j, A4j, Bdj, Adj, A2dj = slab(zj, delta, a, r0, dc, lam, scale)
-            DD = (Bj - Bi) / dz
-            Dj = (Aj - DD) / dz
-            Di = (DD - Ai) / dz
-            Dd = (Bdj - Bdi) / dz
+            inv = dtype(1.0) / dz
+            DD = (Bj - Bi) * inv
+            Dj = (Aj - DD) * inv
+            Di = (DD - Ai) * inv
+            Dd = (Bdj - Bdi) * inv
         sgn = dtype(1.0)
         if c < dtype(0.0):
             sgn = dtype(-1.0)

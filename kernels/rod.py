@@ -53,7 +53,7 @@ def rod(dtype) -> SimpleNamespace:
         """Energy (aJ) and generalized forces (f_i, f_j in nN, tau in aJ) of edge e."""
         d = xj - xi
         L0 = p.edge_L0[e]
-        eps = wp.quat_rotate_inv(q, d) / L0 - p.edge_gamma0[e]
+        eps = wp.quat_rotate_inv(q, d) * (dtype(1.0) / L0) - p.edge_gamma0[e]
         nl = wp.cw_mul(p.edge_Cs[e], eps)
         n = wp.quat_rotate(q, nl)
         W = dtype(0.5) * L0 * wp.dot(eps, nl)
@@ -64,7 +64,7 @@ def rod(dtype) -> SimpleNamespace:
         """Energy (aJ) and torques (tau_a, tau_b in aJ) of hinge h."""
         phi = rotvec_from_quat(wp.quat_inverse(qa) * qb)
         e = phi - p.hinge_phi0[h]
-        ml = wp.cw_mul(p.hinge_Cb[h], e) / p.hinge_ell[h]
+        ml = wp.cw_mul(p.hinge_Cb[h], e) * (dtype(1.0) / p.hinge_ell[h])
         W = dtype(0.5) * wp.dot(e, ml)
         tb = -wp.quat_rotate(qa, jl_inv_T(phi, ml))
         return W, -tb, tb

@@ -23,6 +23,9 @@ from .precision import types
 def rotations(dtype) -> SimpleNamespace:
     t = types(dtype)
     vec3, quat = t.vec3, t.quat
+    # the series' constant divisors as reciprocals: a product costs a fraction of a division
+    c3, c5, c7, c9, c11, c13, c12, c48, c720, c30240 = (dtype(1.0 / k) for k in (3, 5, 7, 9, 11, 13, 12, 48, 720,
+                                                                                  30240))
 
     @wp.func
     def rotvec_from_quat(q: quat):
@@ -34,13 +37,12 @@ def rotations(dtype) -> SimpleNamespace:
             w = -w
         s2 = wp.dot(v, v)
         ratio = dtype(0.0)
-        x2 = s2 / (w * w)
+        inv_w = dtype(1.0) / w
+        x2 = s2 * inv_w * inv_w
         if x2 < dtype(1.0e-2):
             # 2 atan(x)/(w x), x = s/w < 0.1: the series to x^12, truncation x^14/15 < 1e-15
-            series = dtype(1.0) - x2 * (dtype(1.0) / dtype(3.0) - x2 * (dtype(1.0) / dtype(5.0) - x2 * (
-                dtype(1.0) / dtype(7.0) - x2 * (dtype(1.0) / dtype(9.0) - x2 * (
-                    dtype(1.0) / dtype(11.0) - x2 / dtype(13.0))))))
-            ratio = dtype(2.0) / w * series
+            series = dtype(1.0) - x2 * (c3 - x2 * (c5 - x2 * (c7 - x2 * (c9 - x2 * (c11 - x2 * c13)))))
+            ratio = dtype(2.0) * inv_w * series
         else:
             s = wp.sqrt(s2)
             ratio = dtype(2.0) * wp.atan2(s, w) / s
@@ -53,8 +55,8 @@ def rotations(dtype) -> SimpleNamespace:
         s = dtype(0.0)
         c = dtype(0.0)
         if th2 < dtype(1.0e-8):
-            s = dtype(0.5) - th2 / dtype(48.0)
-            c = dtype(1.0) - th2 / dtype(8.0)
+            s = dtype(0.5) - th2 * c48
+            c = dtype(1.0) - th2 * dtype(0.125)
         else:
             th = wp.sqrt(th2)
             s = wp.sin(dtype(0.5) * th) / th
@@ -82,7 +84,7 @@ def rotations(dtype) -> SimpleNamespace:
         th2 = wp.dot(phi, phi)
         c = dtype(0.0)
         if th2 < dtype(1.0e-4):
-            c = dtype(1.0) / dtype(12.0) + th2 / dtype(720.0) + th2 * th2 / dtype(30240.0)
+            c = c12 + th2 * c720 + th2 * th2 * c30240
         else:
             th = wp.sqrt(th2)
             h = dtype(0.5) * th
