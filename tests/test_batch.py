@@ -207,3 +207,21 @@ def test_a_round_of_predictions_is_each_copy_alone_bit_for_bit():
         np.testing.assert_array_equal(into.v.numpy()[nodes[c]], last.v.numpy())
         assert c == 3 or not np.array_equal(alone.positions(), last.positions())  # a prediction moved it
     np.testing.assert_array_equal(into.positions()[nodes[4]], kept[nodes[4]])
+
+
+def test_assign_copies_takes_the_flagged_copies_bit_for_bit_and_leaves_the_others():
+    """``State.assign_copies`` (on the device, ``kernels.copies``): every field of the flagged
+    copies equals the source's exactly, every entry of the others keeps its own value."""
+    sp = build_spatula(VARIANTS, device="cpu")
+    m, rng = sp.model, np.random.default_rng(3)
+    dst, src = sp.scene.state(), sp.scene.state()
+    for st in (dst, src):
+        for a in (st.x, st.v, st.q, st.w):
+            a.assign(rng.standard_normal((a.shape[0], a.dtype._length_)))
+    before = {k: getattr(dst, k).numpy().copy() for k in "xvqw"}
+    flagged = np.array([False, True, False, True])
+    dst.assign_copies(src, m, flagged)
+    for k, kind in (("x", "node"), ("v", "node"), ("q", "frame"), ("w", "frame")):
+        got, new = getattr(dst, k).numpy(), getattr(src, k).numpy()
+        for c, sl in enumerate(m.copy_slices(kind)):
+            np.testing.assert_array_equal(got[sl], (new if flagged[c] else before[k])[sl], err_msg=f"{k}, copy {c}")

@@ -6,6 +6,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import warp as wp
 
+from .kernels.copies import copy_where
+
 
 @dataclass
 class State:
@@ -39,13 +41,13 @@ class State:
 
     def assign_copies(self, other: "State", model, copies: np.ndarray) -> None:
         """Copy x, q, v, w of the copies ``copies`` (boolean mask per copy) of ``model`` from
-        ``other``; the other copies and ``aux`` (which no solver changes) are left as they are."""
-        nodes, frames = copies[model.host["node_copy"]], copies[model.host["frame_copy"]]
-        for a, b, on in ((self.x, other.x, nodes), (self.v, other.v, nodes), (self.q, other.q, frames),
-                         (self.w, other.w, frames)):
-            h = a.numpy()
-            h[on] = b.numpy()[on]
-            a.assign(h)
+        ``other``, on the device (``kernels.copies``); the other copies and ``aux`` (which no solver
+        changes) are left as they are."""
+        mask = wp.array(np.asarray(copies, dtype=np.int32), dtype=wp.int32, device=model.device)
+        for a, b, copy_of in ((self.x, other.x, model.node_copy), (self.v, other.v, model.node_copy),
+                              (self.q, other.q, model.frame_copy), (self.w, other.w, model.frame_copy)):
+            if a.shape[0]:
+                wp.launch(copy_where, dim=a.shape[0], device=model.device, inputs=[b, copy_of, mask, a])
 
     def positions(self) -> np.ndarray:
         return self.x.numpy().astype(np.float64)
