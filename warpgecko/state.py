@@ -41,13 +41,21 @@ class State:
 
     def assign_copies(self, other: "State", model, copies: np.ndarray) -> None:
         """Copy x, q, v, w of the copies ``copies`` (boolean mask per copy) of ``model`` from
-        ``other``, on the device (``kernels.copies``); the other copies and ``aux`` (which no solver
-        changes) are left as they are."""
-        mask = wp.array(np.asarray(copies, dtype=np.int32), dtype=wp.int32, device=model.device)
-        for a, b, copy_of in ((self.x, other.x, model.node_copy), (self.v, other.v, model.node_copy),
-                              (self.q, other.q, model.frame_copy), (self.w, other.w, model.frame_copy)):
+        ``other``, on this state's device (``kernels.copies``; ``other`` is moved there first if it
+        lies elsewhere); the other copies and ``aux`` (which no solver changes) are left as they are."""
+        dev = self.x.device
+        src = other if other.x.device == dev else other.to(dev)
+
+        def copy_of(kind):
+            arr = getattr(model, f"{kind}_copy")
+            return arr if arr.device == dev else wp.array(model.host[f"{kind}_copy"].astype(np.int32), dtype=wp.int32,
+                                                            device=dev)
+        nodes, frames = copy_of("node"), copy_of("frame")
+        mask = wp.array(np.asarray(copies, dtype=np.int32), dtype=wp.int32, device=dev)
+        for a, b, of in ((self.x, src.x, nodes), (self.v, src.v, nodes), (self.q, src.q, frames),
+                         (self.w, src.w, frames)):
             if a.shape[0]:
-                wp.launch(copy_where, dim=a.shape[0], device=model.device, inputs=[b, copy_of, mask, a])
+                wp.launch(copy_where, dim=a.shape[0], device=dev, inputs=[b, of, mask, a])
 
     def positions(self) -> np.ndarray:
         return self.x.numpy().astype(np.float64)
