@@ -41,19 +41,14 @@ class State:
 
     def assign_copies(self, other: "State", model, copies: np.ndarray) -> None:
         """Copy x, q, v, w of the copies ``copies`` (boolean mask per copy) of ``model`` from
-        ``other``, on this state's device (``kernels.copies``; ``other`` is moved there first if it
-        lies elsewhere); the other copies and ``aux`` (which no solver changes) are left as they are."""
-        dev = self.x.device
+        ``other`` into this state (a solver's, on the model's device), by a kernel there
+        (``kernels.copies``; ``other`` is moved there first if it lies elsewhere); the other copies
+        and ``aux`` (which no solver changes) are left as they are."""
+        dev = model.device
         src = other if other.x.device == dev else other.to(dev)
-
-        def copy_of(kind):
-            arr = getattr(model, f"{kind}_copy")
-            return arr if arr.device == dev else wp.array(model.host[f"{kind}_copy"].astype(np.int32), dtype=wp.int32,
-                                                            device=dev)
-        nodes, frames = copy_of("node"), copy_of("frame")
         mask = wp.array(np.asarray(copies, dtype=np.int32), dtype=wp.int32, device=dev)
-        for a, b, of in ((self.x, src.x, nodes), (self.v, src.v, nodes), (self.q, src.q, frames),
-                         (self.w, src.w, frames)):
+        for a, b, of in ((self.x, src.x, model.node_copy), (self.v, src.v, model.node_copy),
+                         (self.q, src.q, model.frame_copy), (self.w, src.w, model.frame_copy)):
             if a.shape[0]:
                 wp.launch(copy_where, dim=a.shape[0], device=dev, inputs=[b, of, mask, a])
 
