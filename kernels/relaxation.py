@@ -1,8 +1,9 @@
 """Explicit dynamic-relaxation kernels: kinetic damping, viscous damping, FIRE 2.0.
 
-Pseudo-dynamics  M a = f(x) with fictitious masses from a Gershgorin bound of the tangent,
-  m_i = safety * dt^2/4 * max_c sum_j |K_(i,c) j|,
-so that dt * omega_max <= 2/sqrt(safety) and the central-difference step is stable at dt = 1.
+Pseudo-dynamics  M a = f(x) with fictitious 3x3 masses per node and frame (``kernels.masses``:
+block Jacobi or Underwood's scalar Gershgorin masses), bounded so that dt * omega_max <=
+2/sqrt(safety) and the central-difference step is stable at dt = 1. The steps use M^-1 g, the
+reductions the mass-weighted norms v.M v and g.M^-1 g.
 
 One thread per node (threads < n_nodes) and per frame (the rest). Per-copy reductions
 (kinetic energy, residual, Rayleigh quotients, power) go to ring slots ``[4, n_copies]``:
@@ -33,8 +34,8 @@ generalized force g_i (nN, aJ),
     displacement measure  e_i = |g_i| s_i / (k_i L_s),       k_i = m_i / c
 
 with k_i the DOF's Gershgorin stiffness (the largest absolute row sum of its three rows of the
-tangent, rotations measured as l theta: nN/nm for nodes, aJ/nm^2 x l^2 for frames), recovered from
-the fictitious mass m_i and the mass factor c = safety dt^2/4, and s_i = 1 for nodes, the frame's
+tangent, rotations measured as l theta: nN/nm for nodes, aJ/nm^2 x l^2 for frames; ``Dofs.stiff``,
+taken with the masses), and s_i = 1 for nodes, the frame's
 length l (nm) for frames: e_i is the displacement (nm, or rotation x l) that would balance g_i
 against the DOF's own stiffness, relative to L_s. Per copy the largest of each goes into the slots
 and is compared with (tol_force, tol_disp). A non-finite force propagates into the copy's sums,
@@ -54,7 +55,7 @@ from .rotations import rotations
 @functools.cache
 def relaxation(dtype) -> SimpleNamespace:
     t = types(dtype)
-    vec3, quat = t.vec3, t.quat
+    vec3, quat, mat33 = t.vec3, t.quat, t.mat33
     vec2 = wp.types.vector(2, dtype)
     vec4 = wp.types.vector(4, dtype)
     vec8 = wp.types.vector(8, dtype)
@@ -63,17 +64,18 @@ def relaxation(dtype) -> SimpleNamespace:
 
     @wp.struct
     class Dofs:
-        """Per-DOF data of the relaxation; masses in nN/nm (nodes) and aJ (frames) per unit dt^2."""
+        """Per-DOF data of the relaxation, per group (a node below n_nodes, else a frame): 3x3
+        masses in nN/nm (nodes) and aJ (frames) per unit dt^2 (``kernels.masses``)."""
         n_nodes: int
         n_copies: int
         node_free: wp.array(dtype=wp.int32)
         node_copy: wp.array(dtype=wp.int32)
-        node_mass: wp.array(dtype=dtype)
         frame_free: wp.array(dtype=wp.int32)
         frame_copy: wp.array(dtype=wp.int32)
-        frame_mass: wp.array(dtype=dtype)
         frame_length: wp.array(dtype=dtype)  # s_i of the rotations (nm)
-        mass_factor: wp.array(dtype=dtype)  # per copy c_b: the masses are c_b x the Gershgorin stiffness
+        stiff: wp.array(dtype=dtype)  # per group: k_i, the Gershgorin stiffness of the measures
+        mass: wp.array(dtype=mat33)  # per group: M_i
+        inv_mass: wp.array(dtype=mat33)  # per group: M_i^-1
         inv_force_scale: dtype
         inv_moment_scale: dtype
         inv_length_scale: dtype
@@ -164,11 +166,8 @@ def relaxation(dtype) -> SimpleNamespace:
         under the generalized force g (module docstring)."""
         a = wp.length(g)
         if tid < d.n_nodes:
-            c = d.mass_factor[d.node_copy[tid]]
-            return a * d.inv_force_scale, a * c / d.node_mass[tid] * d.inv_length_scale
-        k = tid - d.n_nodes
-        c = d.mass_factor[d.frame_copy[k]]
-        return a * d.inv_moment_scale, a * d.frame_length[k] * c / d.frame_mass[k] * d.inv_length_scale
+            return a * d.inv_force_scale, a / d.stiff[tid] * d.inv_length_scale
+        return a * d.inv_moment_scale, a * d.frame_length[tid - d.n_nodes] / d.stiff[tid] * d.inv_length_scale
 
     @wp.func
     def dof_copy(d: Dofs, tid: int):
@@ -285,8 +284,8 @@ def relaxation(dtype) -> SimpleNamespace:
         return status, x
 
     @wp.func
-    def kinetic_velocity(s: Slots, slot: int, b: int, v: vec3, g: vec3, m: dtype, dt: dtype):
-        """The velocity after the step of a DOF of copy b (mass m, generalized force g, velocity v):
+    def kinetic_velocity(s: Slots, slot: int, b: int, v: vec3, g: vec3, inv_m: mat33, dt: dtype):
+        """The velocity after the step of a DOF of copy b (inverse mass inv_m, generalized force g, velocity v):
         after a kinetic-energy peak the motion restarts from rest with a half first step,
         v(1/2) = dt/2 M^-1 g (flagged in the slot)."""
         prev = (slot + 3) % 4
@@ -297,7 +296,7 @@ def relaxation(dtype) -> SimpleNamespace:
             vi = vec3()
             h = dtype(0.5) * dt
             s.flag[slot, b] = 1
-        return vi + g * (h / m)
+        return vi + (inv_m * g) * h
 
     @kernel
     def kinetic_step(d: Dofs, s: Slots, ids: wp.array(dtype=wp.int32), slot: int, dt: dtype,
@@ -327,11 +326,10 @@ def relaxation(dtype) -> SimpleNamespace:
                 else:
                     mine = b
                     r, e = dof_measures(d, i, g)
-                    m = d.node_mass[i]
-                    vi = kinetic_velocity(s, slot, b, v[i], g, m, dt)
+                    vi = kinetic_velocity(s, slot, b, v[i], g, d.inv_mass[i], dt)
                     x[i] = x[i] + vi * dt
                     v[i] = vi
-                    ke = dtype(0.5) * m * wp.dot(vi, vi)
+                    ke = dtype(0.5) * wp.dot(vi, d.mass[i] * vi)
         elif tid < d.n_nodes + d.frame_copy.shape[0]:
             k = tid - d.n_nodes
             g = tau[k]
@@ -346,21 +344,20 @@ def relaxation(dtype) -> SimpleNamespace:
                 else:
                     mine = b
                     r, e = dof_measures(d, tid, g)
-                    m = d.frame_mass[k]
-                    wk = kinetic_velocity(s, slot, b, w[k], g, m, dt)
+                    wk = kinetic_velocity(s, slot, b, w[k], g, d.inv_mass[tid], dt)
                     q[k] = spin(q[k], wk, dt)
                     w[k] = wk
-                    ke = dtype(0.5) * m * wp.dot(wk, wk)
+                    ke = dtype(0.5) * wp.dot(wk, d.mass[tid] * wk)
         reduce_to_slots(d, s, ids, slot, block, lane, mine, r, e, vec4(ke, dtype(0.0), dtype(0.0), dtype(0.0)))
 
     @wp.func
-    def viscous_velocity(s: Slots, b: int, v: vec3, g: vec3, g_prev: vec3, m: dtype, dt: dtype):
+    def viscous_velocity(d: Dofs, s: Slots, b: int, tid: int, v: vec3, g: vec3, g_prev: vec3, dt: dtype):
         """(velocity after the step, the DOF's terms of the Rayleigh quotient: -v.(g - g_prev)/dt and
-        m v.v) of a DOF of copy b with mass m, force g (g_prev: the step before) and velocity v."""
+        v.M v) of DOF group ``tid`` of copy b with force g (g_prev: the step before) and velocity v."""
         num = -wp.dot(v, g - g_prev) / dt
-        den = m * wp.dot(v, v)
+        den = wp.dot(v, d.mass[tid] * v)
         ac = s.damp[b]
-        return v * ac[0] + g * (ac[1] / m), num, den
+        return v * ac[0] + (d.inv_mass[tid] * g) * ac[1], num, den
 
     @kernel
     def viscous_step(d: Dofs, s: Slots, ids: wp.array(dtype=wp.int32), slot: int, dt: dtype,
@@ -392,7 +389,7 @@ def relaxation(dtype) -> SimpleNamespace:
                 else:
                     mine = b
                     r, e = dof_measures(d, i, g)
-                    vi, num, den = viscous_velocity(s, b, v[i], g, f_prev[i], d.node_mass[i], dt)
+                    vi, num, den = viscous_velocity(d, s, b, i, v[i], g, f_prev[i], dt)
                     f_prev[i] = g
                     x[i] = x[i] + vi * dt
                     v[i] = vi
@@ -410,7 +407,7 @@ def relaxation(dtype) -> SimpleNamespace:
                 else:
                     mine = b
                     r, e = dof_measures(d, tid, g)
-                    wk, num, den = viscous_velocity(s, b, w[k], g, tau_prev[k], d.frame_mass[k], dt)
+                    wk, num, den = viscous_velocity(d, s, b, tid, w[k], g, tau_prev[k], dt)
                     tau_prev[k] = g
                     q[k] = spin(q[k], wk, dt)
                     w[k] = wk
@@ -447,16 +444,16 @@ def relaxation(dtype) -> SimpleNamespace:
                 mine = d.node_copy[tid]
                 g = f[tid]
                 r, e = dof_measures(d, tid, g)
-                m = d.node_mass[tid]
-                sums = vec4(dtype(0.0), wp.dot(g, v[tid]), wp.dot(g, g) / m, m * wp.dot(v[tid], v[tid]))
+                sums = vec4(dtype(0.0), wp.dot(g, v[tid]), wp.dot(g, d.inv_mass[tid] * g),
+                            wp.dot(v[tid], d.mass[tid] * v[tid]))
         elif tid < d.n_nodes + d.frame_copy.shape[0]:
             k = tid - d.n_nodes
             if d.frame_free[k] != 0 and s.status[d.frame_copy[k]] == 0:
                 mine = d.frame_copy[k]
                 g = tau[k]
                 r, e = dof_measures(d, tid, g)
-                m = d.frame_mass[k]
-                sums = vec4(dtype(0.0), wp.dot(g, w[k]), wp.dot(g, g) / m, m * wp.dot(w[k], w[k]))
+                sums = vec4(dtype(0.0), wp.dot(g, w[k]), wp.dot(g, d.inv_mass[tid] * g),
+                            wp.dot(w[k], d.mass[tid] * w[k]))
         reduce_to_slots(d, s, ids, slot, block, lane, mine, r, e, sums)
 
     @kernel
@@ -518,9 +515,9 @@ def relaxation(dtype) -> SimpleNamespace:
                 if fs.uphill[b] != 0:
                     x[tid] = x[tid] - vi * (dtype(0.5) * fs.dt_old[b])
                     vi = vec3()
-                m = d.node_mass[tid]
                 a = fs.alpha[b]
-                vi = (vi + g * (dt / m)) * (dtype(1.0) - a) + g * (fs.mix[b] / m)
+                mg = d.inv_mass[tid] * g
+                vi = (vi + mg * dt) * (dtype(1.0) - a) + mg * fs.mix[b]
                 x[tid] = x[tid] + vi * dt
                 v[tid] = vi
         else:
@@ -534,9 +531,9 @@ def relaxation(dtype) -> SimpleNamespace:
                 if fs.uphill[b] != 0:
                     q[k] = spin(q[k], wk, -dtype(0.5) * fs.dt_old[b])
                     wk = vec3()
-                m = d.frame_mass[k]
                 a = fs.alpha[b]
-                wk = (wk + g * (dt / m)) * (dtype(1.0) - a) + g * (fs.mix[b] / m)
+                mg = d.inv_mass[tid] * g
+                wk = (wk + mg * dt) * (dtype(1.0) - a) + mg * fs.mix[b]
                 q[k] = spin(q[k], wk, dt)
                 w[k] = wk
 

@@ -46,6 +46,8 @@ def parser():
     ap.add_argument("--du", type=positive(float, "--du"), help="load step, nm (default: the preset's)")
     ap.add_argument("--solver", choices=["newton", "relax"],
                     help="the route: the preset's Newton route, or relaxation alone (default: the preset's)")
+    ap.add_argument("--masses", choices=["diagonal", "blocks"],
+                    help="the relaxation's fictitious masses (default: the preset's, diagonal)")
     ap.add_argument("--cv", type=positive(float, "--cv", zero_ok=True), default=0.05,
                     help="coefficient of variation of A_H and E among the variants")
     ap.add_argument("--seed", type=int, default=1, help="seed of the variants")
@@ -79,8 +81,8 @@ def main(argv=None) -> int:
     from warpgecko.io.outputs import environment, staged_output, write_json
 
     device = resolve_device(args.device)
-    over = {k: v for k, v in (("n_pad", args.n_pad), ("n_shaft", args.n_shaft), ("du", args.du), ("solver", args.solver))
-            if v is not None}
+    over = {k: v for k, v in (("n_pad", args.n_pad), ("n_shaft", args.n_shaft), ("du", args.du), ("solver", args.solver),
+                                      ("masses", args.masses)) if v is not None}
     # untimed: variant 0's whole pull-off loads every kernel module and cache the timed runs use (a
     # coarse pull-off does not reach all of them: the first timed run was slower, docs/benchmarks.md)
     run_batch(variants(1, args.cv, args.seed), args.accuracy, device=device, progress=False, **over)

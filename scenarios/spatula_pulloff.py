@@ -45,6 +45,10 @@ def parser():
                          "preset's (newton)")
     ap.add_argument("--method", choices=["viscous", "kinetic", "fire"],
                     help="relaxation damping (default: the preset's, viscous)")
+    ap.add_argument("--masses", choices=["diagonal", "blocks"],
+                    help="the relaxation's fictitious masses: diagonal (scalar Gershgorin masses, Underwood's) or "
+                         "blocks (3x3 block Jacobi of the tangent; see docs/benchmarks.md for where it helps). "
+                         "Default: the preset's (diagonal)")
     ap.add_argument("--tol", type=cli.positive(float, "--tol"),
                     help="relaxation tolerance on the residual, relative to 1 nN (default: the preset's, 1e-6)")
     ap.add_argument("--tangent", choices=["effects", "exact"],
@@ -69,7 +73,7 @@ def settings_of(args) -> dict:
     """The preset of --accuracy with the flags that change it."""
     from warpgecko.gecko.presets import spatula_settings
 
-    keys = ("n_pad", "n_shaft", "du", "solver", "method", "tol", "tangent", "newton_first", "implicit_steps")
+    keys = ("n_pad", "n_shaft", "du", "solver", "method", "masses", "tol", "tangent", "newton_first", "implicit_steps")
     return spatula_settings(args.accuracy, **{k: getattr(args, k) for k in keys if getattr(args, k) is not None})
 
 

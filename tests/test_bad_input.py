@@ -36,6 +36,7 @@ CASES = {
     "tol (relative residual)": lambda s: Relaxation(s, tol=0.0),
     "max_iter": lambda s: Relaxation(s, max_iter=0),
     "mass_safety": lambda s: Relaxation(s, mass_safety=0.5),
+    "masses": lambda s: Relaxation(s, masses="lumped"),
     "tangent": lambda s: Newton(s, tangent="secant"),
     "tol must": lambda s: Newton(s, tol=-1.0),
     "copies must": lambda s: build_spatula(SpatulaParams(n_pad=4, n_shaft=2), copies=0),

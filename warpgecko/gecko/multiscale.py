@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..solvers.masses import DEFAULT as DEFAULT_MASSES
 from ..solvers.newton import Newton
 from ..solvers.route import newton_route_settings, route_settings, solver_route
 from . import paper
@@ -97,7 +98,8 @@ def spatula_pulloff(params: SpatulaParams, settings: dict, device=None, progress
     wall = time.perf_counter() - t0
     out = spatula_summary(result, sp)
     law = TipLaw.from_pulloff(result)
-    out.update({"solver": route["solver"], "relaxation_method": route["method"], "relaxation_tol": route["tol"],
+    out.update({"solver": route["solver"], "relaxation_method": route["method"], "relaxation_masses": route.get("masses", DEFAULT_MASSES),
+                "relaxation_tol": route["tol"],
                 "newton_tangent": route.get("tangent"),
                 **newton_route_settings(route), "device": sp.model.device, "wall_s": wall, "du_nm": settings["du"],
                 "accuracy": settings.get("accuracy"), "paper": dict(paper.SPATULA), "tip_law": law.to_dict(),
@@ -156,7 +158,8 @@ def seta_pulloff(params: SetaParams, law: TipLaw | list[TipLaw], settings: dict,
     out.update({"soft": soft, "solver": route["solver"], "device": ss.model.device, "wall_s": wall,
                 "du_nm": settings["du"], "u_max_nm": settings["u_max"],
                 **newton_route_settings(route), "newton_first_step": first if route["solver"] == "newton" else None,
-                "relaxation_tol": route["tol"], "newton_tangent": route.get("tangent"), **(source or {}),
+                "relaxation_tol": route["tol"], "relaxation_masses": route.get("masses", DEFAULT_MASSES),
+                "newton_tangent": route.get("tangent"), **(source or {}),
                 "params": asdict(params), "paper": paper.seta(soft), "P_max_definition": SETA_P_MAX,
                 "csv_kind": SETA_KINDS, "n_equilibria": len(result.pull_rows()),
                 "n_cascade_states": len(result.rows) - len(result.pull_rows())})

@@ -14,7 +14,7 @@ from ..validation import choice, positive, positive_int
 # iterations, exact tangent), else a step brought to 1e-4 by the implicit pseudo-time relaxation (at
 # most 400 steps) or, where it does not get there, relaxed (viscous), and Newton; relaxation to tol
 # where Newton fails; Newton's start pre-smoothed (3 sweeps, ``solvers.newton``)
-_ROUTE = {"solver": "newton", "method": "viscous", "tol": 1e-6, "tangent": "exact", "newton_first": 25,
+_ROUTE = {"solver": "newton", "method": "viscous", "masses": "diagonal", "tol": 1e-6, "tangent": "exact", "newton_first": 25,
           "max_newton_iter": 100, "implicit_steps": 400, "presmooth": 3}
 SPATULA = {
     "fast": {"n_pad": 150, "n_shaft": 35, "du": 2.0, **_ROUTE},
@@ -56,13 +56,14 @@ def _check_setting(key: str, value):
     if key in ("du", "tol"):
         positive(f"{key} ({'nm' if key == 'du' else 'relative residual'})", value)
         return float(value)
-    allowed = {"solver": ("relax", "newton"), "method": ("viscous", "kinetic", "fire"), "tangent": ("effects", "exact")}
+    allowed = {"solver": ("relax", "newton"), "method": ("viscous", "kinetic", "fire"), "masses": ("diagonal", "blocks"),
+               "tangent": ("effects", "exact")}
     return choice(key, value, allowed[key])
 
 
 def spatula_settings(accuracy: str, **overrides) -> dict:
     """The preset ``accuracy`` with ``overrides`` (any of its keys: mesh ``n_pad``, ``n_shaft``, step
-    ``du`` in nm, the route's ``solver``, ``method``, ``tol``, ``tangent``, ``newton_first``,
+    ``du`` in nm, the route's ``solver``, ``method``, ``masses``, ``tol``, ``tangent``, ``newton_first``,
     ``max_newton_iter``, ``implicit_steps``, ``presmooth``); ValueError naming an unknown key or a value out of range."""
     s = dict(spatula_preset(accuracy), accuracy=accuracy)
     bad = sorted(set(overrides) - set(SPATULA[accuracy]))

@@ -115,8 +115,9 @@ def reachable_force_tol(scene, tol: float | None) -> float | None:
     return raised
 
 
-def dofs(scene, node_mass, frame_mass, mass_factor):
-    """The kernels' per-DOF struct for ``scene`` with masses m_i = c_b k_i (``mass_factor``: c_b per copy)."""
+def dofs(scene, stiff, mass=None, inv_mass=None):
+    """The kernels' per-DOF struct for ``scene`` with the Gershgorin stiffness ``stiff`` (k_i per
+    group: node n -> n, frame k -> N + k) and, for a relaxation, its masses (``solvers.masses``)."""
     m = scene.model
     kern = relaxation(m.dtype)
     d = kern.Dofs()
@@ -124,7 +125,9 @@ def dofs(scene, node_mass, frame_mass, mass_factor):
     d.node_free = wp.array(scene.node_free, dtype=wp.int32, device=m.device)
     d.frame_free = wp.array(scene.frame_free, dtype=wp.int32, device=m.device)
     d.node_copy, d.frame_copy = m.node_copy, m.frame_copy
-    d.node_mass, d.frame_mass, d.mass_factor = node_mass, frame_mass, mass_factor
+    d.stiff = stiff
+    if mass is not None:
+        d.mass, d.inv_mass = mass, inv_mass
     d.frame_length = m.frame_length
     d.inv_force_scale = m.dtype(1.0 / scene.force_scale)
     d.inv_moment_scale = m.dtype(1.0 / (scene.force_scale * scene.length_scale))
@@ -154,14 +157,14 @@ class Measure:
     def __init__(self, scene):
         m = scene.model
         self.scene = scene
-        self.node_k = wp.ones(m.n_nodes, dtype=m.dtype, device=m.device)
-        self.frame_k = wp.ones(m.n_frames, dtype=m.dtype, device=m.device)
-        self.dofs = dofs(scene, self.node_k, self.frame_k, wp.ones(m.n_copies, dtype=m.dtype, device=m.device))
+        self.stiff = wp.ones(m.n_nodes + m.n_frames, dtype=m.dtype, device=m.device)
+        self.dofs = dofs(scene, self.stiff)
         self._out = tuple(wp.zeros(m.n_copies, dtype=m.dtype, device=m.device) for _ in range(2))
 
     def refresh(self, state, control=None) -> None:
         """k_i from the tangent at ``state`` under ``control`` (mass factor 1: safety 4 at dt = 1)."""
-        gershgorin_masses(self.scene, state, self.node_k, self.frame_k, safety=4.0, control=control)
+        N = self.scene.model.n_nodes
+        gershgorin_masses(self.scene, state, self.stiff[:N], self.stiff[N:], safety=4.0, control=control)
 
     def __call__(self, f, tau) -> tuple[np.ndarray, np.ndarray]:
         return evaluate(self.scene, self.dofs, f, tau, self._out)

@@ -27,6 +27,7 @@ import time
 import numpy as np
 
 from ..validation import positive_int
+from .masses import DEFAULT as DEFAULT_MASSES
 from .newton import Newton
 from .pseudo_time import PseudoTime
 from .relaxation import Relaxation
@@ -43,16 +44,17 @@ class RelaxThenNewton:
     @classmethod
     def on(cls, scene, method: str = "viscous", tol: float | None = None, loose_tol: float = 1e-4,
            disp_tol: float | None = None, tangent: str = "effects", max_newton_iter: int = 100,
-           newton_first: int = 0, implicit_steps: int = 0, presmooth: int = 0) -> "RelaxThenNewton":
-        """Relaxation (``method``) to the loose tolerances max(tol, loose_tol) on both measures,
+           newton_first: int = 0, implicit_steps: int = 0, presmooth: int = 0,
+           masses: str = DEFAULT_MASSES) -> "RelaxThenNewton":
+        """Relaxation (``method``, ``masses``) to the loose tolerances max(tol, loose_tol) on both measures,
         then Newton (``tangent``, its default tolerances); if Newton fails, relaxation to ``tol``
         and ``disp_tol`` (left out: the relaxation's defaults for the scene, ``Relaxation``).
         ``newton_first``: Newton iterations tried before all that; ``implicit_steps``: the budget
         of the implicit pseudo-time relaxation (``PseudoTime``, to the same loose tolerances)
         tried before the loose relaxation (0: not tried); ``presmooth``: Newton's pre-smoothing
         sweeps (``Newton``)."""
-        strict = Relaxation(scene, method=method, tol=tol, disp_tol=disp_tol)
-        loose = Relaxation(scene, method=method, tol=np.maximum(strict.tolerances.force, loose_tol),
+        strict = Relaxation(scene, method=method, tol=tol, disp_tol=disp_tol, masses=masses)
+        loose = Relaxation(scene, method=method, masses=masses, tol=np.maximum(strict.tolerances.force, loose_tol),
                            disp_tol=np.maximum(strict.tolerances.displacement, loose_tol))
         newton = Newton(scene, max_iter=max_newton_iter, tangent=tangent, presmooth=presmooth)
         steps = positive_int("implicit_steps (pseudo-time steps)", implicit_steps, minimum=0)

@@ -1,7 +1,10 @@
 """Dynamic relaxation: the main static solver, on the CPU or a GPU.
 
-Pseudo-dynamics M a = g(q) with fictitious masses from a Gershgorin bound of the tangent
-(``solvers.tangent.gershgorin_masses``, dt = 1), damped by one of
+Pseudo-dynamics M a = g(q) with fictitious 3x3 masses per node and frame bounded by the tangent
+(``solvers.masses``, dt = 1): Underwood's scalar Gershgorin masses by default, or
+(``masses='blocks'``) block-Jacobi masses, each scaled by its block row's block Gershgorin sum, which
+take a group's stiff and soft directions apart (a rod node's axial and shear stiffness) where the
+scalar masses weigh every direction by the stiffest. Damped by one of
 
 * ``kinetic``: velocities zeroed at every kinetic-energy peak (Cundall; Barnes),
 * ``viscous``: damping 2 omega_R tuned each step to the Rayleigh quotient of the last step
@@ -60,7 +63,7 @@ from ..kernels.relaxation import relaxation
 from ..validation import choice, positive, positive_int
 from . import convergence
 from .result import NOT_ASKED, SolveResult, copy_mask, joined_reasons
-from .tangent import gershgorin_masses
+from .masses import DEFAULT as DEFAULT_MASSES, KINDS as MASS_KINDS, FictitiousMasses
 
 METHODS = ("kinetic", "viscous", "fire")
 _BODY = 4  # iterations per loop body (one per reduction slot)
@@ -82,11 +85,13 @@ class Relaxation:
 
     def __init__(self, scene, method: str = "viscous", tol: float | None = None, disp_tol: float | None = None,
                  max_iter: int = 2_000_000, chunk: int = 4000, mass_safety: float = 1.2, max_recoveries: int = 4,
-                 fire_dt_max: float | None = None, window: int = 12):
+                 fire_dt_max: float | None = None, window: int = 12, masses: str = DEFAULT_MASSES):
         """``tol``: on the force measure, ``disp_tol``: on the displacement measure (both relative,
         ``solvers.convergence``); left out, each is its default (1e-8, 1e-12) or, where the scene's
         round-off floor does not allow that, 8 x the floor. The tolerances used are in
-        ``self.tolerances`` and in every result. ``window``: chunks over which progress is judged."""
+        ``self.tolerances`` and in every result. ``window``: chunks over which progress is judged.
+        ``masses``: 'diagonal' (scalar Gershgorin masses) or 'blocks' (3x3 block-Jacobi masses),
+        ``solvers.masses``."""
         self.scene = scene
         self.method = choice("method", method, METHODS)
         self.tolerances = convergence.tolerances(scene, tol, disp_tol)
@@ -94,6 +99,7 @@ class Relaxation:
         self.max_iter = positive_int("max_iter", max_iter, _BODY)
         self.chunk = positive_int("chunk", chunk, _BODY)
         self.window = positive_int("window (chunks)", window)
+        self.mass_kind = choice("masses", masses, MASS_KINDS)
         self.mass_safety = float(positive("mass_safety", mass_safety))
         if self.mass_safety < 1.0:
             raise ValueError(f"mass_safety must be >= 1 (stability bound); got {mass_safety!r}")
@@ -121,10 +127,8 @@ class Relaxation:
         z3 = lambda n: wp.zeros(n, dtype=t.vec3, device=dev)  # noqa: E731
         self.f, self.tau, self.f_const, self.tau_const = z3(m.n_nodes), z3(m.n_frames), z3(m.n_nodes), z3(m.n_frames)
         self.f_prev, self.tau_prev = z3(m.n_nodes), z3(m.n_frames)
-        self.mass_factor = wp.ones(m.n_copies, dtype=dtype, device=dev)
-        self._node_k, self._frame_k = (wp.zeros(n, dtype=dtype, device=dev) for n in (m.n_nodes, m.n_frames))
-        self.dofs = convergence.dofs(sc, wp.ones(m.n_nodes, dtype=dtype, device=dev),
-                                     wp.ones(m.n_frames, dtype=dtype, device=dev), self.mass_factor)
+        self.masses = FictitiousMasses(sc, self.mass_kind)
+        self.dofs = convergence.dofs(sc, self.masses.stiff, self.masses.mass, self.masses.inv_mass)
         s = K.Slots()
         B = m.n_copies
         for name in ("ke", "res", "disp", "aux0", "aux1", "aux2"):
@@ -245,31 +249,16 @@ class Relaxation:
         wp.copy(self.tau, self.tau_const)
 
     def _kinetic_energy(self, copies: np.ndarray) -> float:
-        """1/2 sum m v.v + 1/2 sum J w.w with the fictitious masses, over the copies ``copies`` (a
+        """1/2 sum v.M v over nodes and frames with the fictitious masses, over the copies ``copies`` (a
         boolean mask: those that moved in the last chunk; a held copy keeps the velocity it stopped
         with, which is not motion)."""
-        d, m = self.dofs, self.scene.model
-        v2 = np.sum(self.st.v.numpy().reshape(-1, 3) ** 2, axis=1) * copies[m.host["node_copy"]]
-        w2 = np.sum(self.st.w.numpy().reshape(-1, 3) ** 2, axis=1) * copies[m.host["frame_copy"]]
-        return 0.5 * float(d.node_mass.numpy() @ v2 + d.frame_mass.numpy() @ w2)
+        return self.masses.kinetic_energy(self.st.v, self.st.w, copies)
 
     def _masses(self, safety: np.ndarray, mask: np.ndarray) -> None:
-        """Fictitious masses m_i = safety_b/4 k_i of the copies ``mask`` from the tangent at the
-        current state (k_i its Gershgorin stiffness, taken for those copies only; ``safety``: per
-        copy); their mass factors."""
-        m = self.scene.model
+        """Fictitious masses of the copies ``mask`` from the tangent at the current state, with
+        the margins ``safety`` (per copy; ``solvers.masses``), and the measures' stiffness k_i."""
         ctl = self._ctl_all if mask.all() else self.ctl.for_copies(mask)
-        gershgorin_masses(self.scene, self.st, self._node_k, self._frame_k, 4.0, control=ctl)
-        factor = np.asarray(safety, dtype=float) / 4.0
-        for k, mass, copy in ((self._node_k, self.dofs.node_mass, m.host["node_copy"]),
-                              (self._frame_k, self.dofs.frame_mass, m.host["frame_copy"])):
-            h = mass.numpy()
-            on = mask[copy]
-            h[on] = (k.numpy() * factor[copy].astype(m.types.np))[on]
-            mass.assign(h)
-        mf = self.mass_factor.numpy()
-        mf[mask] = factor[mask]
-        self.mass_factor.assign(mf)
+        self.masses.refresh(self.st, ctl, safety, mask)
 
     def _measures(self):
         """(force, displacement) measures per copy at the current state, with the current masses."""

@@ -13,17 +13,19 @@ from __future__ import annotations
 from ..validation import choice
 from .convergence import reachable_force_tol
 from .hybrid import RelaxThenNewton
+from .masses import DEFAULT as DEFAULT_MASSES
 from .relaxation import Relaxation
 
 #: the keys of a settings dict that ``solver_route`` takes
-ROUTE_KEYS = ("solver", "method", "tol", "tangent", "newton_first", "max_newton_iter", "implicit_steps",
+ROUTE_KEYS = ("solver", "method", "masses", "tol", "tangent", "newton_first", "max_newton_iter", "implicit_steps",
               "presmooth")
 
 
 def solver_route(scene, solver: str = "newton", method: str = "viscous", tol: float = 1e-6,
                  tangent: str = "exact", newton_first: int = 0, max_newton_iter: int = 100, implicit_steps: int = 0,
-                 presmooth: int = 0):
+                 presmooth: int = 0, masses: str = DEFAULT_MASSES):
     """The solver for ``scene``: 'relax' (``Relaxation``) or 'newton' (``RelaxThenNewton``).
+    ``masses``: the relaxations' fictitious masses ('diagonal' or 'blocks', ``solvers.masses``);
     ``tol``: the relaxation's tolerance on the scene's dimensionless residual; ``tangent``:
     'exact' or 'effects' (each effect's own, e.g. the paper's approximate adhesion tangent). A
     ``tol`` below what the scene's round-off lets the force measure reach (a stiffness contrast) is
@@ -31,8 +33,8 @@ def solver_route(scene, solver: str = "newton", method: str = "viscous", tol: fl
     ``tolerances`` say what it uses."""
     tol = reachable_force_tol(scene, tol)
     if choice("solver", solver, ("relax", "newton")) == "relax":
-        return Relaxation(scene, method=method, tol=tol)
-    return RelaxThenNewton.on(scene, method=method, tol=tol, tangent=tangent, max_newton_iter=max_newton_iter,
+        return Relaxation(scene, method=method, tol=tol, masses=masses)
+    return RelaxThenNewton.on(scene, method=method, masses=masses, tol=tol, tangent=tangent, max_newton_iter=max_newton_iter,
                               newton_first=newton_first, implicit_steps=implicit_steps, presmooth=presmooth)
 
 
