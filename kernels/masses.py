@@ -130,5 +130,20 @@ def masses(dtype) -> SimpleNamespace:
         mass[i] = s * absolute[i]
         inv_mass[i] = (dtype(1.0) / s) * (r * r)
 
-    return SimpleNamespace(diagonal=diagonal, largest=largest, block_roots=block_roots, block_bound=block_bound,
+    @kernel
+    def kinetic_energy(v: wp.array(dtype=vec3), w: wp.array(dtype=vec3), n_nodes: int, mass: wp.array(dtype=mat33),
+                       copy: wp.array(dtype=wp.int32), mask: wp.array(dtype=wp.int32), out: wp.array(dtype=dtype)):
+        """Per copy flagged in ``mask``: 1/2 sum u.M u over its groups (u: the node's velocity or
+        the frame's spin), added into ``out`` (zeroed by the caller)."""
+        i = wp.tid()
+        b = copy[i]
+        if mask[b] != 0:
+            u = vec3()
+            if i < n_nodes:
+                u = v[i]
+            else:
+                u = w[i - n_nodes]
+            wp.atomic_add(out, b, dtype(0.5) * wp.dot(u, mass[i] * u))
+
+    return SimpleNamespace(diagonal=diagonal, largest=largest, kinetic_energy=kinetic_energy, block_roots=block_roots, block_bound=block_bound,
                            block_masses=block_masses)

@@ -43,6 +43,7 @@ class FictitiousMasses:
         self._free = wp.array(np.concatenate([scene.node_free, scene.frame_free]).astype(np.int32), device=dev)
         self._scale = wp.zeros(m.n_copies, dtype=m.dtype, device=dev)
         self._mask = wp.zeros(m.n_copies, dtype=wp.int32, device=dev)
+        self._energy = wp.zeros(m.n_copies, dtype=m.dtype, device=dev)
         if self.kind == "blocks":
             pat = tangent_pattern(scene)
             groups = np.arange(n)
@@ -88,9 +89,10 @@ class FictitiousMasses:
 
     def kinetic_energy(self, v, w, copies: np.ndarray) -> float:
         """1/2 sum v.M v over the nodes and frames (velocities ``v``, spins ``w``) of the copies
-        ``copies`` (a boolean mask), with these masses (aJ)."""
+        ``copies`` (a boolean mask), with these masses (aJ), reduced per copy on the device."""
         m = self.scene.model
-        on = copies[group_copy(m)]
-        u = np.concatenate([v.numpy(), w.numpy()]).astype(np.float64)
-        M = self.mass.numpy().astype(np.float64)
-        return 0.5 * float(np.einsum("ni,nij,nj->", u[on], M[on], u[on]))
+        self._mask.assign(np.asarray(copies).astype(np.int32))
+        self._energy.zero_()
+        wp.launch(mass_kernels(m.dtype).kinetic_energy, dim=self.stiff.shape[0], device=m.device,
+                  inputs=[v, w, m.n_nodes, self.mass, self._copy, self._mask, self._energy])
+        return float(self._energy.numpy().astype(np.float64).sum())
