@@ -12,8 +12,8 @@ import warp as wp
 from test_tangent import NAMES, _cantilevers, case
 from warpgecko.gecko.spatula import SpatulaParams, build_spatula
 from warpgecko.kernels.masses import REL_FLOOR
-from warpgecko.solvers.masses import DEFAULT, KINDS, FictitiousMasses
-from warpgecko.solvers.relaxation import Relaxation
+from warpgecko.solvers.masses import DEFAULT, KINDS, REFRESH, FictitiousMasses
+from warpgecko.solvers.relaxation import WINDOW, Relaxation
 from warpgecko.solvers.tangent import free_dofs, gershgorin_masses, stiffness
 
 SAFETY = 1.0  # c = 1/4: stable where the spectral radius of M^-1 K stays <= 4
@@ -112,6 +112,18 @@ def test_both_kinds_relax_to_the_same_equilibrium():
         assert res.converged, res.message
         out[kind] = res.state.x.numpy()
     assert np.abs(out["blocks"] - out["diagonal"]).max() <= 1e-6 * sp_.params.L_sp
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_each_kind_is_refreshed_at_its_own_interval(kind):
+    """Left out, the chunk (the iterations between mass refreshes) is the kind's and the give-up
+    window spans WINDOW iterations whatever the chunk; given, both are kept."""
+    scene, _ = case("cantilever")
+    r = Relaxation(scene, masses=kind)
+    assert r.chunk == REFRESH[kind] and r.window * r.chunk == WINDOW
+    r = Relaxation(scene, masses=kind, chunk=400, window=5)
+    assert (r.chunk, r.window) == (400, 5)
+    assert REFRESH["blocks"] < REFRESH["diagonal"]  # the tight blocks go stale sooner
 
 
 def test_the_presets_know_the_kinds():

@@ -24,6 +24,11 @@ from .tangent import gershgorin_masses, group_copy, tangent_pattern
 
 KINDS = ("diagonal", "blocks")
 DEFAULT = "diagonal"
+#: iterations between refreshes (the relaxation's ``chunk``) that each kind takes by default: the
+#: blocks are tight in every direction, so they go stale sooner as the tangent turns and stiffens
+#: (a pad nearing the substrate) than the scalar masses, whose slack in the soft directions absorbs
+#: it; docs/benchmarks.md has the measurements behind both
+REFRESH = {"diagonal": 4000, "blocks": 1000}
 COPY_FLOOR = 1e-12  # a block's eigenvalues are at least this fraction of its copy's largest k_i
 
 

@@ -31,7 +31,8 @@ decides ``converged``. In the loop a copy whose iterate met the rule is taken ba
 iterate (kinetic, viscous: the reduction lags one step) and stops, so the host checks the state
 the loop accepted; should the host's sum over all static effects still put it just above a
 tolerance, the copies move on from there, with halved in-loop tolerances, instead of restarting.
-After a full chunk the masses are refreshed from the current tangent; the viscous variant's motion
+After a full chunk the masses are refreshed from the current tangent (the chunk defaults to the
+kind's refresh interval, ``solvers.masses.REFRESH``); the viscous variant's motion
 goes on (a restart from rest at every chunk cost a pad zipping onto the substrate most of its
 progress), kinetic damping and FIRE restart from rest (they restart at their own events anyway,
 and a kinetic relaxation kept in motion across chunks was seen to lock into a slow cycle). A chunk
@@ -63,13 +64,14 @@ from ..kernels.relaxation import relaxation
 from ..validation import choice, positive, positive_int
 from . import convergence
 from .result import NOT_ASKED, SolveResult, copy_mask, joined_reasons
-from .masses import DEFAULT as DEFAULT_MASSES, KINDS as MASS_KINDS, FictitiousMasses
+from .masses import DEFAULT as DEFAULT_MASSES, KINDS as MASS_KINDS, REFRESH, FictitiousMasses
 
 METHODS = ("kinetic", "viscous", "fire")
 _BODY = 4  # iterations per loop body (one per reduction slot)
 STALL_RATIO = 10.0  # stagnation is judged within this factor of the tolerances
 SMOOTH = 0.25  # rms deviation of ln p from its trend below which a decay counts as steady
 TRANSIT = 1e3  # p this far above its best: in transit (a jump landing), not a slow decay
+WINDOW = 48_000  # iterations over which progress is judged by default (``window`` chunks of ``chunk``)
 REDUCE_BLOCK = 128  # threads per block of the stepping kernels on a GPU (their per-block reductions)
 
 
@@ -78,28 +80,30 @@ class Relaxation:
 
     ``method``: 'viscous' (default), 'kinetic' or 'fire'; ``tol`` and ``disp_tol``: the force and
     displacement measures to reach at every copy (``solvers.convergence``); ``max_iter``:
-    iterations per solve; ``chunk``: iterations between host checks. ``solve(state, control,
+    iterations per solve; ``chunk``: iterations between host checks and mass refreshes. ``solve(state, control,
     max_iter=None)`` returns a ``SolveResult`` whose ``state`` is an equilibrium only if
     ``converged`` (``require()`` raises ``NotConverged`` otherwise).
     """
 
     def __init__(self, scene, method: str = "viscous", tol: float | None = None, disp_tol: float | None = None,
-                 max_iter: int = 2_000_000, chunk: int = 4000, mass_safety: float = 1.2, max_recoveries: int = 4,
-                 fire_dt_max: float | None = None, window: int = 12, masses: str = DEFAULT_MASSES):
+                 max_iter: int = 2_000_000, chunk: int | None = None, mass_safety: float = 1.2,
+                 max_recoveries: int = 4, fire_dt_max: float | None = None, window: int | None = None,
+                 masses: str = DEFAULT_MASSES):
         """``tol``: on the force measure, ``disp_tol``: on the displacement measure (both relative,
         ``solvers.convergence``); left out, each is its default (1e-8, 1e-12) or, where the scene's
         round-off floor does not allow that, 8 x the floor. The tolerances used are in
-        ``self.tolerances`` and in every result. ``window``: chunks over which progress is judged.
-        ``masses``: 'diagonal' (scalar Gershgorin masses) or 'blocks' (3x3 block-Jacobi masses),
-        ``solvers.masses``."""
+        ``self.tolerances`` and in every result. ``window``: chunks over which progress is judged
+        (left out: ``WINDOW`` iterations' worth). ``masses``: 'diagonal' (scalar Gershgorin masses)
+        or 'blocks' (3x3 block-Jacobi masses), ``solvers.masses``; ``chunk`` left out is the kind's
+        refresh interval (``solvers.masses.REFRESH``)."""
         self.scene = scene
         self.method = choice("method", method, METHODS)
         self.tolerances = convergence.tolerances(scene, tol, disp_tol)
         self.tol = self.tolerances.force
         self.max_iter = positive_int("max_iter", max_iter, _BODY)
-        self.chunk = positive_int("chunk", chunk, _BODY)
-        self.window = positive_int("window (chunks)", window)
         self.mass_kind = choice("masses", masses, MASS_KINDS)
+        self.chunk = positive_int("chunk", REFRESH[self.mass_kind] if chunk is None else chunk, _BODY)
+        self.window = positive_int("window (chunks)", max(1, WINDOW // self.chunk) if window is None else window)
         self.mass_safety = float(positive("mass_safety", mass_safety))
         if self.mass_safety < 1.0:
             raise ValueError(f"mass_safety must be >= 1 (stability bound); got {mass_safety!r}")
