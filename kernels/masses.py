@@ -54,9 +54,23 @@ def masses(dtype) -> SimpleNamespace:
 
     @wp.func
     def spectral_norm(a: mat33):
-        """||a||_2: the square root of the largest eigenvalue of a^T a."""
-        q, d = wp.eig3(wp.transpose(a) * a)
-        return wp.sqrt(wp.max(wp.max(d[0], d[1]), wp.max(d[2], dtype(0.0))))
+        """||a||_2: the square root of the largest eigenvalue of s = a^T a, in closed form (the
+        trigonometric solution of the characteristic cubic, Smith 1961): with m = tr(s)/3 and
+        p^2 = |s - m I|_F^2 / 6, lambda_max = m + 2 p cos(acos(det((s - m I)/p) / 2) / 3)."""
+        s = wp.transpose(a) * a
+        m = wp.trace(s) / dtype(3.0)
+        off = s[0, 1] * s[0, 1] + s[0, 2] * s[0, 2] + s[1, 2] * s[1, 2]
+        d0 = s[0, 0] - m
+        d1 = s[1, 1] - m
+        d2 = s[2, 2] - m
+        p2 = (d0 * d0 + d1 * d1 + d2 * d2 + dtype(2.0) * off) / dtype(6.0)
+        lam = m
+        if p2 > dtype(0.0):
+            p = wp.sqrt(p2)
+            r = wp.clamp(wp.determinant((s - m * wp.identity(3, dtype)) * (dtype(1.0) / p)) * dtype(0.5),
+                         dtype(-1.0), dtype(1.0))
+            lam = m + dtype(2.0) * p * wp.cos(wp.acos(r) / dtype(3.0))
+        return wp.sqrt(wp.max(lam, dtype(0.0)))
 
     @kernel
     def diagonal(stiff: wp.array(dtype=dtype), scale: wp.array(dtype=dtype), copy: wp.array(dtype=wp.int32),

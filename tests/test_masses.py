@@ -77,6 +77,21 @@ def test_diagonal_masses_are_underwoods(name):
     np.testing.assert_allclose(fm.inv_mass.numpy(), np.eye(3) / (0.3 * k[:, None, None]), rtol=1e-15, atol=0)
 
 
+@pytest.mark.parametrize("name", ["tree", "spatula-paper", "seta"])
+def test_the_block_bounds_are_the_block_rows_spectral_norms(name):
+    """rho_i (the closed-form spectral norms of kernels.masses) equals sum_j ||A_i^-1/2 K_ij
+    A_j^-1/2||_2 over the free columns, computed by numpy's SVD from the same blocks."""
+    scene, state = case(name)
+    fm = _refreshed(scene, state, "blocks")
+    blocks = fm._pattern.assemble(state, exact=True, control=scene.control()).numpy().reshape(-1, 3, 3)
+    root, free = fm._root.numpy().astype(float), fm._free.numpy() != 0
+    indptr, indices = fm._indptr.numpy(), fm._indices.numpy()
+    ref = np.array([sum(np.linalg.norm(root[i] @ blocks[k] @ root[indices[k]], 2)
+                        for k in range(indptr[i], indptr[i + 1]) if free[indices[k]]) if free[i] else 0.0
+                    for i in range(len(root))])
+    np.testing.assert_allclose(fm._rho.numpy()[free], ref[free], rtol=1e-8, atol=0)
+
+
 @pytest.mark.parametrize("kind", KINDS)
 def test_a_refresh_of_some_copies_keeps_the_others(kind):
     """Copy 1's masses refreshed at a new state equal those of the copy alone at that state;
