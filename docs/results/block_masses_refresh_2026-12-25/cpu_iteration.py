@@ -1,10 +1,13 @@
 """Session script, kept with its results: the CPU time of a captured relaxation iteration on the
 paper's spatula (clamp at Z nm, tolerances zeroed so that every chunk runs whole), with all effects
-and with each alone:
-    python docs/results/block_masses_refresh_2026-12-25/cpu_iteration.py Z"""
+and with each alone (OPT=3 in the environment: Warp's CPU kernels at -O3):
+    [OPT=3] python docs/results/block_masses_refresh_2026-12-25/cpu_iteration.py Z"""
 import time, sys, numpy as np
 import warp as wp
 wp.config.quiet = True
+import os
+if os.environ.get("OPT"):
+    wp.config.optimization_level = int(os.environ["OPT"])
 wp.init()
 from warpgecko.gecko.presets import spatula_settings
 from warpgecko.gecko.spatula import build_spatula, SpatulaParams
