@@ -129,14 +129,18 @@ def test_both_kinds_relax_to_the_same_equilibrium():
     assert np.abs(out["blocks"] - out["diagonal"]).max() <= 1e-6 * sp_.params.L_sp
 
 
+@pytest.mark.parametrize("method", ["viscous", "kinetic", "fire"])
 @pytest.mark.parametrize("kind", KINDS)
-def test_each_kind_is_refreshed_at_its_own_interval(kind):
-    """Left out, the chunk (the iterations between mass refreshes) is the kind's and the give-up
-    window spans WINDOW iterations whatever the chunk; given, both are kept."""
+def test_each_kind_is_refreshed_at_its_own_interval(kind, method):
+    """Left out, the chunk (the iterations between mass refreshes) is the kind's for viscous
+    damping, which keeps its motion across a refresh, and the longest for the methods that restart
+    from rest at each one; the give-up window spans WINDOW iterations whatever the chunk; given,
+    both are kept."""
     scene, _ = case("cantilever")
-    r = Relaxation(scene, masses=kind)
-    assert r.chunk == REFRESH[kind] and r.window * r.chunk == WINDOW
-    r = Relaxation(scene, masses=kind, chunk=400, window=5)
+    r = Relaxation(scene, masses=kind, method=method)
+    assert r.chunk == (REFRESH[kind] if method == "viscous" else max(REFRESH.values()))
+    assert r.window * r.chunk == WINDOW
+    r = Relaxation(scene, masses=kind, method=method, chunk=400, window=5)
     assert (r.chunk, r.window) == (400, 5)
     assert REFRESH["blocks"] < REFRESH["diagonal"]  # the tight blocks go stale sooner
 

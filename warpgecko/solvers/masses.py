@@ -24,12 +24,20 @@ from .tangent import gershgorin_masses, group_copy, tangent_pattern
 
 KINDS = ("diagonal", "blocks")
 DEFAULT = "diagonal"
-#: iterations between refreshes (the relaxation's ``chunk``) that each kind takes by default: the
-#: blocks are tight in every direction, so they go stale sooner as the tangent turns and stiffens
-#: (a pad nearing the substrate) than the scalar masses, whose slack in the soft directions absorbs
-#: it; docs/benchmarks.md has the measurements behind both
-REFRESH = {"diagonal": 4000, "blocks": 1000}
 COPY_FLOOR = 1e-12  # a block's eigenvalues are at least this fraction of its copy's largest k_i
+#: iterations between refreshes (the relaxation's ``chunk``) that each kind takes by default under
+#: viscous damping (``refresh_interval``): the blocks are tight in every direction, so they go stale
+#: sooner as the tangent turns and stiffens (a pad nearing the substrate) than the scalar masses,
+#: whose slack in the soft directions absorbs it; docs/benchmarks.md has the measurements
+REFRESH = {"diagonal": 4000, "blocks": 1000}
+
+
+def refresh_interval(kind: str, keeps_motion: bool) -> int:
+    """Iterations between mass refreshes, the relaxation's default chunk: ``REFRESH[kind]`` for a
+    method that keeps its motion across a refresh (viscous damping); a method that restarts from
+    rest at every refresh (kinetic damping, FIRE) loses its motion each time, so it keeps the
+    longest interval (docs/benchmarks.md)."""
+    return REFRESH[kind] if keeps_motion else max(REFRESH.values())
 
 
 class FictitiousMasses:

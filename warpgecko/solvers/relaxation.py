@@ -32,7 +32,7 @@ iterate (kinetic, viscous: the reduction lags one step) and stops, so the host c
 the loop accepted; should the host's sum over all static effects still put it just above a
 tolerance, the copies move on from there, with halved in-loop tolerances, instead of restarting.
 After a full chunk the masses are refreshed from the current tangent (the chunk defaults to the
-kind's refresh interval, ``solvers.masses.REFRESH``); the viscous variant's motion
+refresh interval of the kind and method, ``solvers.masses.refresh_interval``); the viscous variant's motion
 goes on (a restart from rest at every chunk cost a pad zipping onto the substrate most of its
 progress), kinetic damping and FIRE restart from rest (they restart at their own events anyway,
 and a kinetic relaxation kept in motion across chunks was seen to lock into a slow cycle). A chunk
@@ -64,7 +64,7 @@ from ..kernels.relaxation import relaxation
 from ..validation import choice, positive, positive_int
 from . import convergence
 from .result import NOT_ASKED, SolveResult, copy_mask, joined_reasons
-from .masses import DEFAULT as DEFAULT_MASSES, KINDS as MASS_KINDS, REFRESH, FictitiousMasses
+from .masses import DEFAULT as DEFAULT_MASSES, KINDS as MASS_KINDS, FictitiousMasses, refresh_interval
 
 METHODS = ("kinetic", "viscous", "fire")
 _BODY = 4  # iterations per loop body (one per reduction slot)
@@ -94,15 +94,17 @@ class Relaxation:
         round-off floor does not allow that, 8 x the floor. The tolerances used are in
         ``self.tolerances`` and in every result. ``window``: chunks over which progress is judged
         (left out: ``WINDOW`` iterations' worth). ``masses``: 'diagonal' (scalar Gershgorin masses)
-        or 'blocks' (3x3 block-Jacobi masses), ``solvers.masses``; ``chunk`` left out is the kind's
-        refresh interval (``solvers.masses.REFRESH``)."""
+        or 'blocks' (3x3 block-Jacobi masses), ``solvers.masses``; ``chunk`` left out is the
+        refresh interval of the kind and method (``solvers.masses.refresh_interval``)."""
         self.scene = scene
         self.method = choice("method", method, METHODS)
         self.tolerances = convergence.tolerances(scene, tol, disp_tol)
         self.tol = self.tolerances.force
         self.max_iter = positive_int("max_iter", max_iter, _BODY)
         self.mass_kind = choice("masses", masses, MASS_KINDS)
-        self.chunk = positive_int("chunk", REFRESH[self.mass_kind] if chunk is None else chunk, _BODY)
+        if chunk is None:
+            chunk = refresh_interval(self.mass_kind, keeps_motion=self.method == "viscous")
+        self.chunk = positive_int("chunk", chunk, _BODY)
         self.window = positive_int("window (chunks)", max(1, WINDOW // self.chunk) if window is None else window)
         self.mass_safety = float(positive("mass_safety", mass_safety))
         if self.mass_safety < 1.0:
