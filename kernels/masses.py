@@ -3,7 +3,7 @@
 Central differences at dt = 1 are stable where dt^2 lambda_max(M^-1 K) < 4. Two mass kinds:
 
 * diagonal (Underwood): M_i = c_b k_i I, k_i the DOF's Gershgorin stiffness (the largest absolute
-  row sum of its rows of the tangent), so that lambda_max <= 1 / c_b;
+  row sum of its rows of the tangent, ``masses_from_rows``), so that lambda_max <= 1 / c_b;
 * blocks (block Jacobi): M_i = c_b rho_i A_i with A_i = |sym K_ii| (the diagonal 3x3 block of the
   tangent with its eigenvalues made positive, floored at ``REL_FLOOR`` of its largest and at the
   copy's floor) and rho_i the block Gershgorin sum of group i's block row,
@@ -145,6 +145,23 @@ def masses(dtype) -> SimpleNamespace:
         inv_mass[i] = (dtype(1.0) / s) * (r * r)
 
     @kernel
+    def masses_from_rows(node_rows: wp.array(dtype=vec3), frame_rows: wp.array(dtype=vec3),
+                         n_nodes: int, factor: dtype, node_copy: wp.array(dtype=wp.int32),
+                         frame_copy: wp.array(dtype=wp.int32), floor_node: wp.array(dtype=dtype),
+                         floor_frame: wp.array(dtype=dtype), node_mass: wp.array(dtype=dtype),
+                         frame_mass: wp.array(dtype=dtype)):
+        """m = factor * max_c rowsum_c (factor = safety dt^2/4), floored to keep m > 0 by the floor
+        of the DOF's copy (``floor_node``, ``floor_frame``: per copy)."""
+        tid = wp.tid()
+        if tid < n_nodes:
+            r = node_rows[tid]
+            node_mass[tid] = wp.max(factor * wp.max(r[0], wp.max(r[1], r[2])), floor_node[node_copy[tid]])
+        else:
+            k = tid - n_nodes
+            r = frame_rows[k]
+            frame_mass[k] = wp.max(factor * wp.max(r[0], wp.max(r[1], r[2])), floor_frame[frame_copy[k]])
+
+    @kernel
     def kinetic_energy(v: wp.array(dtype=vec3), w: wp.array(dtype=vec3), n_nodes: int, mass: wp.array(dtype=mat33),
                        copy: wp.array(dtype=wp.int32), mask: wp.array(dtype=wp.int32), out: wp.array(dtype=dtype)):
         """Per copy flagged in ``mask``: 1/2 sum u.M u over its groups (u: the node's velocity or
@@ -159,5 +176,6 @@ def masses(dtype) -> SimpleNamespace:
                 u = w[i - n_nodes]
             wp.atomic_add(out, b, dtype(0.5) * wp.dot(u, mass[i] * u))
 
-    return SimpleNamespace(diagonal=diagonal, largest=largest, kinetic_energy=kinetic_energy, block_roots=block_roots, block_bound=block_bound,
+    return SimpleNamespace(diagonal=diagonal, largest=largest, masses_from_rows=masses_from_rows,
+                           kinetic_energy=kinetic_energy, block_roots=block_roots, block_bound=block_bound,
                            block_masses=block_masses)

@@ -547,24 +547,7 @@ def relaxation(dtype) -> SimpleNamespace:
         if s.unconverged[last_slot] == 0 or n >= max_iter:
             cond[0] = 0
 
-    @kernel
-    def masses_from_rows(node_rows: wp.array(dtype=vec3), frame_rows: wp.array(dtype=vec3),
-                         n_nodes: int, factor: dtype, node_copy: wp.array(dtype=wp.int32),
-                         frame_copy: wp.array(dtype=wp.int32), floor_node: wp.array(dtype=dtype),
-                         floor_frame: wp.array(dtype=dtype), node_mass: wp.array(dtype=dtype),
-                         frame_mass: wp.array(dtype=dtype)):
-        """m = factor * max_c rowsum_c (factor = safety dt^2/4), floored to keep m > 0 by the floor
-        of the DOF's copy (``floor_node``, ``floor_frame``: per copy)."""
-        tid = wp.tid()
-        if tid < n_nodes:
-            r = node_rows[tid]
-            node_mass[tid] = wp.max(factor * wp.max(r[0], wp.max(r[1], r[2])), floor_node[node_copy[tid]])
-        else:
-            k = tid - n_nodes
-            r = frame_rows[k]
-            frame_mass[k] = wp.max(factor * wp.max(r[0], wp.max(r[1], r[2])), floor_frame[frame_copy[k]])
-
     return SimpleNamespace(Dofs=Dofs, Slots=Slots, Fire=Fire, vec2=vec2, residual_measures=residual_measures,
                            copy_start=copy_start, kinetic_step=kinetic_step,
                            viscous_step=viscous_step, fire_reduce=fire_reduce, fire_control=fire_control,
-                           fire_update=fire_update, control=control, masses_from_rows=masses_from_rows)
+                           fire_update=fire_update, control=control)

@@ -14,7 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 import warp as wp
 
-from ..kernels.relaxation import relaxation
+from ..kernels.masses import masses
 
 
 class TangentPattern:
@@ -141,6 +141,6 @@ def gershgorin_masses(scene, state, node_mass, frame_mass, safety: float, dt: fl
     for rows, kind in ((node_rows, "node"), (frame_rows, "frame")):
         largest = m.per_copy(kind).max(rows.numpy().reshape(-1, 3).max(axis=1, initial=0.0))
         floors.append(wp.array(np.maximum(factor * largest * 1e-12, tiny).astype(t.np), dtype=m.dtype, device=dev))
-    wp.launch(relaxation(m.dtype).masses_from_rows, dim=m.n_nodes + m.n_frames, device=dev,
+    wp.launch(masses(m.dtype).masses_from_rows, dim=m.n_nodes + m.n_frames, device=dev,
               inputs=[node_rows, frame_rows, m.n_nodes, m.dtype(factor), m.node_copy, m.frame_copy, *floors,
                       node_mass, frame_mass])
