@@ -229,29 +229,38 @@ def test_hysteresis_is_the_clamp_work_over_the_protocols_cycle(coarse_run):
 
 
 # ---------------------------------------------------------------------- a release by a small movement
-def _drive_pull(fold_z: float, adhered_past: float, moved_past: float):
+def _small_spatula():
+    return build_spatula(SpatulaParams(n_pad=30, n_shaft=5), device="cpu")
+
+
+def _drive_pull(fold_z: float, adhered_past: float, moved_past: float, cfg=None, solver: str = "test",
+                requests: list | None = None, sp=None):
     """``CopyProtocol.advance`` on the pull branch (with ``_releases``) against a scripted answer
-    per requested z, no solver: the spatula shifts by 0.1 nm per nm of clamp travel and, past
-    ``fold_z``, also by ``moved_past`` nm (less than the jump detector's limit, 10 |du| + 2 nm) while
-    its adhered length falls from 18 to ``adhered_past`` nm."""
+    per requested z, no solver: the spatula (``sp``, default ``_small_spatula()``) shifts by 0.1 nm
+    per nm of clamp travel and, past ``fold_z``, also by ``moved_past`` nm (less than the jump
+    detector's limit, 10 |du| + 2 nm) while its adhered length falls from 18 to ``adhered_past`` nm.
+    ``cfg``: the protocol's settings (default 5 nm steps); ``solver``: the answers' solver name;
+    ``requests``: a list that receives every request."""
     from warpgecko.gecko.spatula_pulloff import CopyProtocol, PulloffConfig, Row
 
-    sp = build_spatula(SpatulaParams(n_pad=30, n_shaft=5), device="cpu")
+    sp = sp or _small_spatula()
     x0 = sp.model.state().positions()
-    cfg = PulloffConfig(du=5.0)
+    cfg = cfg or PulloffConfig(du=5.0)
     proto = CopyProtocol(cfg, sp.params, sp.clamp_height0)
 
     def answer(z: float) -> Row:
         st = sp.model.state()
         past = z > fold_z
         st.x.assign(x0 + 0.1 * z + (moved_past if past else 0.0))
-        return Row(z, 1.0 if past else 6.5, "A-C", st, adhered_past if past else 18.0, 0.0, 0.2, 1, 0.0, "test")
+        return Row(z, 1.0 if past else 6.5, "A-C", st, adhered_past if past else 18.0, 0.0, 0.2, 1, 0.0, solver)
 
     gen = proto.advance([answer(0.0)], 30.0, cfg.du, "A-C", "jump-off", "C-E", on_jump=lambda: None,
                         is_jump=proto._releases)
     req = next(gen)
     while True:
         try:
+            if requests is not None:
+                requests.append(req)
             row = answer(req.z)
             row.branch = req.branch
             req = gen.send(row)
@@ -271,6 +280,35 @@ def test_a_pull_step_that_peels_the_pad_is_the_jump_off_however_little_it_moved(
     assert rows[c + 2].branch == "C-E" and rows[c + 2].adhered == 3.0
     rows, c = _drive_pull(fold_z=12.3, adhered_past=12.0, moved_past=20.0)
     assert c is None and not any(r.branch in ("jump-off", "front jump") for r in rows)
+
+
+@pytest.mark.parametrize("locate_solver", ["route", "newton"])
+def test_a_jumps_midpoints_start_from_the_branchs_prediction(locate_solver):
+    """A bisection midpoint that the route solves starts, as a step does, from the prediction
+    through the branch's stable rows (exact on this scripted branch, linear in z), with the last
+    stable state as the alternative; one that Newton solves alone (``locate_solver='newton'``
+    after Newton's own step) from the last stable state, as Newton's linear predictor needs."""
+    from warpgecko.gecko.spatula_pulloff import PulloffConfig, Prediction, _Batch
+    from warpgecko.state import State
+
+    sp, reqs = _small_spatula(), []
+    cfg = PulloffConfig(du=5.0, predictor_rows=3, locate_solver=locate_solver)
+    rows, c = _drive_pull(fold_z=12.3, adhered_past=3.0, moved_past=20.0, cfg=cfg, solver="newton", requests=reqs,
+                          sp=sp)
+    assert c is not None and rows[c].z == pytest.approx(12.3, abs=cfg.locate_tol)
+    mids = [r for r in reqs if r.stop is not None]
+    assert len(mids) >= 6 and all(not r.required for r in mids)
+    x0, work = sp.model.state().positions(), sp.model.state()
+    for r in mids:
+        if locate_solver == "newton":
+            assert r.newton_only and len(r.guesses) == 1 and isinstance(r.guesses[0], State)
+            continue
+        pred, last = r.guesses
+        assert isinstance(pred, Prediction) and isinstance(last, State) and not r.newton_only
+        _Batch(sp.model).assemble([pred], work)
+        np.testing.assert_allclose(work.positions(), x0 + 0.1 * r.z, rtol=0, atol=1e-9)
+        z_last = float(np.mean(last.positions() - x0)) / 0.1  # the last stable row's clamp displacement
+        assert z_last < r.z and z_last <= 12.3
 
 
 def test_stiff_spatula_releases_where_its_pad_peels():

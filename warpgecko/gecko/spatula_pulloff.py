@@ -20,6 +20,9 @@ the clamp pulls the spatula away from the substrate. Phases:
 A jump is a dynamic event: detected when a step moves some node by more than
 ``jump_factor`` |du| + ``jump_floor`` (a continuous branch moves with the clamp), located by
 bisection to ``locate_tol`` and recorded as a marked pair of rows, never as a path of equilibria.
+A midpoint that the route solves starts, as a step does, from the prediction (``_predict``)
+through the branch's stable rows up to the last one, or from that last stable state where it has
+the smaller residual.
 A bisection midpoint whose relaxation has moved that far from the last stable state is stopped
 there and counted past the fold (its settling on the far branch would only confirm the jump). With
 ``locate_solver="newton"`` (the Newton route's setting, ``config_for``) a midpoint is Newton's alone,
@@ -342,15 +345,18 @@ class CopyProtocol:
                 # not converge (the slowing down next to a fold), lies beyond it and is not recorded
                 lo, z_hi = last, new.z
                 newton_only = self.cfg.locate_solver == "newton" and last.solver == "newton"
+                near = path  # the branch's last rows up to lo: a midpoint starts from their prediction
                 while abs(z_hi - lo.z) > self.cfg.locate_tol:
                     z_mid = 0.5 * (lo.z + z_hi)
-                    mid = yield from self.solve(z_mid, lo.state, branch, required=False, stop=self._leaves(lo, z_mid),
-                                                newton_only=newton_only)
+                    guess = lo.state if newton_only else self._predict(near, z_mid)
+                    mid = yield from self.solve(z_mid, guess, branch, required=False, stop=self._leaves(lo, z_mid),
+                                                newton_only=newton_only,
+                                                alternative=None if guess is lo.state else lo.state)
                     if mid is None or jumps(lo, mid):
                         z_hi = 0.5 * (lo.z + z_hi)
                     else:
                         rows.append(mid)
-                        lo = mid
+                        lo, near = mid, (near + [mid])[-self.cfg.predictor_rows:]
                 if rows[-1] is not lo:
                     rows.append(lo)
                 if is_jump is not None:
