@@ -12,19 +12,26 @@ iteration needs no host synchronization. Decisions that need a completed reducti
 kinetic-energy peak, the damping coefficient) lag by one iteration. What is the same for all DOFs of
 a copy is decided once per copy and iteration, before the step (``copy_start``, one thread per
 copy): whether the copy moves, stops or stays (``copy_status``) and the viscous step's damping
-factors; the stepping kernel's DOF threads read them.
+factors; the stepping kernels read them.
 
-The stepping kernels (``kinetic_step``, ``viscous_step``, ``fire_reduce``) are launched tiled
-(``wp.launch_tiled``, ``block_dim`` threads per block) over ``ids``, the DOFs of the copies the
-solver runs (ascending: a held copy's DOFs get no thread; thread block * block_dim + lane steps DOF
-``ids[block * block_dim + lane]``), and reduce their per-copy contributions inside each block
-first (``reduce_to_slots``): per block one
-atomic per quantity goes to the first and one to the last copy the block spans, and only copies
-lying wholly inside one block (smaller than a block) take per-DOF atomics. Per-DOF atomics onto
-one per-copy address serialize on a GPU (a float64 ``atomic_max`` is a compare-and-swap loop,
-``atomic_add`` native but same-address); the block reduction removes that contention without a
-launch of its own. Every thread of a block reaches the reduction (no early return). A
-block of one thread (the CPU) adds its DOF's values directly, in DOF order as before.
+Each method's step of one DOF is one function (``kinetic_dof``, ``viscous_dof``, ``fire_dof``:
+FIRE's measures, its move is ``fire_update``), launched over ``ids``, the DOFs of the copies the
+solver runs (ascending: a held copy's DOFs are not visited), in one of two ways (``stepping``):
+
+* tiled (``kinetic_step``, ``viscous_step``, ``fire_reduce``; ``wp.launch_tiled``, ``block_dim``
+  threads per block: a GPU): thread block * block_dim + lane steps DOF
+  ``ids[block * block_dim + lane]``, and the per-copy contributions are reduced inside each block
+  first (``reduce_to_slots``): per block one atomic per quantity goes to the first and one to the
+  last copy the block spans, and only copies lying wholly inside one block (smaller than a block)
+  take per-DOF atomics. Per-DOF atomics onto one per-copy address serialize on a GPU (a float64
+  ``atomic_max`` is a compare-and-swap loop, ``atomic_add`` native but same-address); the block
+  reduction removes that contention without a launch of its own. Every thread of a block reaches
+  the reduction (no early return).
+* serial (``*_serial``, one thread: the CPU, where Warp runs a launch's threads one after another
+  anyway): the thread steps the DOFs in turn and keeps the running copy's maxima and sums in
+  registers, loaded from and stored back to its slots where the copy changes: every copy's values
+  are those of the per-DOF accumulation in DOF order, bit for bit, without a kernel call and four
+  slot updates per DOF (docs/benchmarks.md).
 
 Convergence measures (``dof_measures``, the one definition the in-loop check, the host check on
 the returned state and Newton share, through ``residual_measures``): per free node or frame i with
@@ -214,13 +221,7 @@ def relaxation(dtype) -> SimpleNamespace:
         ``ids``: the DOFs the launch steps (the block's are entries block * block_dim on). The
         block's first and last copies are reduced in the block (maxima and sums of their own
         DOFs only, a copy's values never mix with another copy's), one thread adds them; a copy
-        strictly between them adds its DOFs one by one. A block of one thread (the CPU) adds its
-        DOF's values directly (uniform over the block, so no tile operation is skipped by part of a
-        block)."""
-        if wp.block_dim() == 1:
-            if b >= 0:
-                add_to_slots(s, slot, b, r, e, sums)
-            return
+        strictly between them adds its DOFs one by one."""
         first = block * wp.block_dim()
         lo = dof_copy(d, ids[first])
         hi = dof_copy(d, ids[wp.min(first + wp.block_dim(), ids.shape[0]) - 1])
@@ -274,6 +275,22 @@ def relaxation(dtype) -> SimpleNamespace:
             wp.atomic_max(force, b, r)
             wp.atomic_max(disp, b, e)
 
+    @wp.struct
+    class Fields:
+        """The arrays a stepping kernel reads and writes: positions x (nm), velocities v, forces f (nN)
+        and their state-independent part f_const, the last step's f_prev; rotations q, spins w,
+        torques tau (aJ), tau_const, tau_prev."""
+        x: wp.array(dtype=vec3)
+        v: wp.array(dtype=vec3)
+        f: wp.array(dtype=vec3)
+        f_const: wp.array(dtype=vec3)
+        f_prev: wp.array(dtype=vec3)
+        q: wp.array(dtype=quat)
+        w: wp.array(dtype=vec3)
+        tau: wp.array(dtype=vec3)
+        tau_const: wp.array(dtype=vec3)
+        tau_prev: wp.array(dtype=vec3)
+
     @wp.func
     def step_back(s: Slots, b: int, x: vec3, v: vec3, dt: dtype):
         """(copy status, position) of a node of copy b moving at v: the position taken back by the
@@ -298,57 +315,52 @@ def relaxation(dtype) -> SimpleNamespace:
             s.flag[slot, b] = 1
         return vi + (inv_m * g) * h
 
-    @kernel
-    def kinetic_step(d: Dofs, s: Slots, ids: wp.array(dtype=wp.int32), slot: int, dt: dtype,
-                     x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), f: wp.array(dtype=vec3),
-                     f_const: wp.array(dtype=vec3), q: wp.array(dtype=quat), w: wp.array(dtype=vec3),
-                     tau: wp.array(dtype=vec3), tau_const: wp.array(dtype=vec3)):
-        """Central-difference step with kinetic damping: after a KE peak the motion restarts from rest
-        (half first step, as the central-difference start requires). A copy whose previous iterate
-        met the tolerances is taken back to it and stops (``copy_status``). Launched tiled; every
-        thread reaches the block reduction (no early return)."""
-        block, lane = wp.tid()
-        tid = dof_of(d, ids, block, lane)
-        mine = int(-1)  # the copy this DOF's measures and kinetic energy go to
+    @wp.func
+    def kinetic_dof(d: Dofs, s: Slots, slot: int, dt: dtype, a: Fields, tid: int):
+        """Central-difference step of DOF ``tid`` with kinetic damping: after a KE peak the motion
+        restarts from rest (half first step, as the central-difference start requires). A copy whose
+        previous iterate met the tolerances is taken back to it and stops (``copy_status``).
+        Returns (its copy, -1 where it contributes nothing; its measures; (ke, 0, 0, 0))."""
+        mine = int(-1)
         r = dtype(0.0)
         e = dtype(0.0)
         ke = dtype(0.0)
         if tid < d.n_nodes:
             i = tid
-            g = f[i]
-            f[i] = f_const[i]
+            g = a.f[i]
+            a.f[i] = a.f_const[i]
             if d.node_free[i] != 0:
                 b = d.node_copy[i]
-                status, xb = step_back(s, b, x[i], v[i], dt)
+                status, xb = step_back(s, b, a.x[i], a.v[i], dt)
                 if status != 0:
-                    x[i] = xb
-                    v[i] = vec3()
+                    a.x[i] = xb
+                    a.v[i] = vec3()
                 else:
                     mine = b
                     r, e = dof_measures(d, i, g)
-                    vi = kinetic_velocity(s, slot, b, v[i], g, d.inv_mass[i], dt)
-                    x[i] = x[i] + vi * dt
-                    v[i] = vi
+                    vi = kinetic_velocity(s, slot, b, a.v[i], g, d.inv_mass[i], dt)
+                    a.x[i] = a.x[i] + vi * dt
+                    a.v[i] = vi
                     ke = dtype(0.5) * wp.dot(vi, d.mass[i] * vi)
         elif tid < d.n_nodes + d.frame_copy.shape[0]:
             k = tid - d.n_nodes
-            g = tau[k]
-            tau[k] = tau_const[k]
+            g = a.tau[k]
+            a.tau[k] = a.tau_const[k]
             if d.frame_free[k] != 0:
                 b = d.frame_copy[k]
                 status = s.status[b]
                 if status != 0:
                     if status == 2:
-                        q[k] = spin(q[k], w[k], -dt)
-                    w[k] = vec3()
+                        a.q[k] = spin(a.q[k], a.w[k], -dt)
+                    a.w[k] = vec3()
                 else:
                     mine = b
                     r, e = dof_measures(d, tid, g)
-                    wk = kinetic_velocity(s, slot, b, w[k], g, d.inv_mass[tid], dt)
-                    q[k] = spin(q[k], wk, dt)
-                    w[k] = wk
+                    wk = kinetic_velocity(s, slot, b, a.w[k], g, d.inv_mass[tid], dt)
+                    a.q[k] = spin(a.q[k], wk, dt)
+                    a.w[k] = wk
                     ke = dtype(0.5) * wp.dot(wk, d.mass[tid] * wk)
-        reduce_to_slots(d, s, ids, slot, block, lane, mine, r, e, vec4(ke, dtype(0.0), dtype(0.0), dtype(0.0)))
+        return mine, r, e, vec4(ke, dtype(0.0), dtype(0.0), dtype(0.0))
 
     @wp.func
     def viscous_velocity(d: Dofs, s: Slots, b: int, tid: int, v: vec3, g: vec3, g_prev: vec3, dt: dtype):
@@ -359,59 +371,148 @@ def relaxation(dtype) -> SimpleNamespace:
         ac = s.damp[b]
         return v * ac[0] + (d.inv_mass[tid] * g) * ac[1], num, den
 
-    @kernel
-    def viscous_step(d: Dofs, s: Slots, ids: wp.array(dtype=wp.int32), slot: int, dt: dtype,
-                     x: wp.array(dtype=vec3), v: wp.array(dtype=vec3), f: wp.array(dtype=vec3),
-                     f_const: wp.array(dtype=vec3), f_prev: wp.array(dtype=vec3),
-                     q: wp.array(dtype=quat), w: wp.array(dtype=vec3), tau: wp.array(dtype=vec3),
-                     tau_const: wp.array(dtype=vec3), tau_prev: wp.array(dtype=vec3)):
-        """Central-difference step with viscous damping tuned to the lowest mode (Rayleigh quotient
-        omega^2 = -dx.df / (dx.M dx) of the previous step). A copy whose previous iterate met the
-        tolerances is taken back to it and stops (``copy_status``). Launched tiled; every thread
-        reaches the block reduction (no early return)."""
-        block, lane = wp.tid()
-        tid = dof_of(d, ids, block, lane)
-        mine = int(-1)  # the copy this DOF's measures and Rayleigh sums go to
+    @wp.func
+    def viscous_dof(d: Dofs, s: Slots, slot: int, dt: dtype, a: Fields, tid: int):
+        """Central-difference step of DOF ``tid`` with viscous damping tuned to the lowest mode
+        (Rayleigh quotient omega^2 = -dx.df / (dx.M dx) of the previous step). A copy whose previous
+        iterate met the tolerances is taken back to it and stops (``copy_status``). Returns (its
+        copy, -1 where it contributes nothing; its measures; (0, Rayleigh numerator, denominator, 0))."""
+        mine = int(-1)
         r = dtype(0.0)
         e = dtype(0.0)
         num = dtype(0.0)
         den = dtype(0.0)
         if tid < d.n_nodes:
             i = tid
-            g = f[i]
-            f[i] = f_const[i]
+            g = a.f[i]
+            a.f[i] = a.f_const[i]
             if d.node_free[i] != 0:
                 b = d.node_copy[i]
-                status, xb = step_back(s, b, x[i], v[i], dt)
+                status, xb = step_back(s, b, a.x[i], a.v[i], dt)
                 if status != 0:
-                    x[i] = xb
-                    v[i] = vec3()
+                    a.x[i] = xb
+                    a.v[i] = vec3()
                 else:
                     mine = b
                     r, e = dof_measures(d, i, g)
-                    vi, num, den = viscous_velocity(d, s, b, i, v[i], g, f_prev[i], dt)
-                    f_prev[i] = g
-                    x[i] = x[i] + vi * dt
-                    v[i] = vi
+                    vi, num, den = viscous_velocity(d, s, b, i, a.v[i], g, a.f_prev[i], dt)
+                    a.f_prev[i] = g
+                    a.x[i] = a.x[i] + vi * dt
+                    a.v[i] = vi
         elif tid < d.n_nodes + d.frame_copy.shape[0]:
             k = tid - d.n_nodes
-            g = tau[k]
-            tau[k] = tau_const[k]
+            g = a.tau[k]
+            a.tau[k] = a.tau_const[k]
             if d.frame_free[k] != 0:
                 b = d.frame_copy[k]
                 status = s.status[b]
                 if status != 0:
                     if status == 2:
-                        q[k] = spin(q[k], w[k], -dt)
-                    w[k] = vec3()
+                        a.q[k] = spin(a.q[k], a.w[k], -dt)
+                    a.w[k] = vec3()
                 else:
                     mine = b
                     r, e = dof_measures(d, tid, g)
-                    wk, num, den = viscous_velocity(d, s, b, tid, w[k], g, tau_prev[k], dt)
-                    tau_prev[k] = g
-                    q[k] = spin(q[k], wk, dt)
-                    w[k] = wk
-        reduce_to_slots(d, s, ids, slot, block, lane, mine, r, e, vec4(dtype(0.0), num, den, dtype(0.0)))
+                    wk, num, den = viscous_velocity(d, s, b, tid, a.w[k], g, a.tau_prev[k], dt)
+                    a.tau_prev[k] = g
+                    a.q[k] = spin(a.q[k], wk, dt)
+                    a.w[k] = wk
+        return mine, r, e, vec4(dtype(0.0), num, den, dtype(0.0))
+
+    @wp.func
+    def fire_dof(d: Dofs, s: Slots, slot: int, dt: dtype, a: Fields, tid: int):
+        """FIRE's measures of DOF ``tid`` (it moves in ``fire_update``): (its copy, -1 where it
+        contributes nothing; its measures; (0, P = F.v, |F|^2/m, m|v|^2) in mass-weighted norms)."""
+        mine = int(-1)
+        r = dtype(0.0)
+        e = dtype(0.0)
+        sums = vec4()
+        if tid < d.n_nodes:
+            if d.node_free[tid] != 0 and s.status[d.node_copy[tid]] == 0:
+                mine = d.node_copy[tid]
+                g = a.f[tid]
+                r, e = dof_measures(d, tid, g)
+                sums = vec4(dtype(0.0), wp.dot(g, a.v[tid]), wp.dot(g, d.inv_mass[tid] * g),
+                            wp.dot(a.v[tid], d.mass[tid] * a.v[tid]))
+        elif tid < d.n_nodes + d.frame_copy.shape[0]:
+            k = tid - d.n_nodes
+            if d.frame_free[k] != 0 and s.status[d.frame_copy[k]] == 0:
+                mine = d.frame_copy[k]
+                g = a.tau[k]
+                r, e = dof_measures(d, tid, g)
+                sums = vec4(dtype(0.0), wp.dot(g, a.w[k]), wp.dot(g, d.inv_mass[tid] * g),
+                            wp.dot(a.w[k], d.mass[tid] * a.w[k]))
+        return mine, r, e, sums
+
+    @wp.func
+    def merged(m: vec2, t: vec4, r: dtype, e: dtype, sums: vec4):
+        """A copy's running (maxima, sums) after one more DOF's measures r, e and sums, as
+        ``add_to_slots`` leaves its slots (zeros skipped: the same values bit for bit)."""
+        m0 = m[0]
+        m1 = m[1]
+        if r > dtype(0.0):
+            m0 = wp.max(m0, r)
+        if e > dtype(0.0):
+            m1 = wp.max(m1, e)
+        t0 = t[0]
+        t1 = t[1]
+        t2 = t[2]
+        t3 = t[3]
+        if sums[0] != dtype(0.0):
+            t0 = t0 + sums[0]
+        if sums[1] != dtype(0.0):
+            t1 = t1 + sums[1]
+        if sums[2] != dtype(0.0):
+            t2 = t2 + sums[2]
+        if sums[3] != dtype(0.0):
+            t3 = t3 + sums[3]
+        return vec2(m0, m1), vec4(t0, t1, t2, t3)
+
+    def stepping(name, dof):
+        """The two launches of the per-DOF step ``dof``: ``name`` launched tiled (``block_dim``
+        threads per block, the per-copy values reduced in the block: a GPU) and ``name_serial``, one
+        thread that steps the DOFs ``ids`` in turn and keeps the running copy's maxima and sums in
+        registers, loading them from its slots when the copy changes and storing them back (the
+        CPU: every copy's values are those of the per-DOF accumulation, in DOF order, bit for bit)."""
+
+        def tiled(d: Dofs, s: Slots, ids: wp.array(dtype=wp.int32), slot: int, dt: dtype, a: Fields):
+            block, lane = wp.tid()
+            mine, r, e, sums = dof(d, s, slot, dt, a, dof_of(d, ids, block, lane))
+            reduce_to_slots(d, s, ids, slot, block, lane, mine, r, e, sums)
+
+        def serial(d: Dofs, s: Slots, ids: wp.array(dtype=wp.int32), slot: int, dt: dtype, a: Fields):
+            cur = int(-1)
+            m = vec2()
+            t = vec4()
+            for k in range(ids.shape[0]):
+                mine, r, e, sums = dof(d, s, slot, dt, a, ids[k])
+                if mine >= 0:
+                    if mine != cur:
+                        if cur >= 0:
+                            store_slots(s, slot, cur, m, t)
+                        cur = mine
+                        m = vec2(s.res[slot, cur], s.disp[slot, cur])
+                        t = vec4(s.ke[slot, cur], s.aux0[slot, cur], s.aux1[slot, cur], s.aux2[slot, cur])
+                    m, t = merged(m, t, r, e, sums)
+            if cur >= 0:
+                store_slots(s, slot, cur, m, t)
+
+        opts = dict(enable_backward=False, module=module_name(__name__, dtype))
+        return wp.kernel(tiled, name=name, **opts), wp.kernel(serial, name=name + "_serial", **opts)
+
+    @wp.func
+    def store_slots(s: Slots, slot: int, b: int, m: vec2, t: vec4):
+        """Copy b's (maxima, sums) into its slot (``stepping``'s serial kernel)."""
+        s.res[slot, b] = m[0]
+        s.disp[slot, b] = m[1]
+        s.ke[slot, b] = t[0]
+        s.aux0[slot, b] = t[1]
+        s.aux1[slot, b] = t[2]
+        s.aux2[slot, b] = t[3]
+
+    kinetic_step, kinetic_serial = stepping("kinetic_step", kinetic_dof)
+    viscous_step, viscous_serial = stepping("viscous_step", viscous_dof)
+    fire_reduce, fire_serial = stepping("fire_reduce", fire_dof)
 
     # ---------------------------------------------------------------- FIRE 2.0 (Guenole et al. 2020)
     @wp.struct
@@ -427,34 +528,6 @@ def relaxation(dtype) -> SimpleNamespace:
         dt_min: dtype
         alpha_start: dtype
         n_delay: int
-
-    @kernel
-    def fire_reduce(d: Dofs, s: Slots, ids: wp.array(dtype=wp.int32), slot: int,
-                    v: wp.array(dtype=vec3), f: wp.array(dtype=vec3),
-                    w: wp.array(dtype=vec3), tau: wp.array(dtype=vec3)):
-        """Per copy: P = F.v, |F|^2/m, m|v|^2 (mass-weighted norms) and the residual. Launched tiled."""
-        block, lane = wp.tid()
-        tid = dof_of(d, ids, block, lane)
-        mine = int(-1)
-        r = dtype(0.0)
-        e = dtype(0.0)
-        sums = vec4()
-        if tid < d.n_nodes:
-            if d.node_free[tid] != 0 and s.status[d.node_copy[tid]] == 0:
-                mine = d.node_copy[tid]
-                g = f[tid]
-                r, e = dof_measures(d, tid, g)
-                sums = vec4(dtype(0.0), wp.dot(g, v[tid]), wp.dot(g, d.inv_mass[tid] * g),
-                            wp.dot(v[tid], d.mass[tid] * v[tid]))
-        elif tid < d.n_nodes + d.frame_copy.shape[0]:
-            k = tid - d.n_nodes
-            if d.frame_free[k] != 0 and s.status[d.frame_copy[k]] == 0:
-                mine = d.frame_copy[k]
-                g = tau[k]
-                r, e = dof_measures(d, tid, g)
-                sums = vec4(dtype(0.0), wp.dot(g, w[k]), wp.dot(g, d.inv_mass[tid] * g),
-                            wp.dot(w[k], d.mass[tid] * w[k]))
-        reduce_to_slots(d, s, ids, slot, block, lane, mine, r, e, sums)
 
     @kernel
     def fire_control(s: Slots, fs: Fire, slot: int):
@@ -547,7 +620,9 @@ def relaxation(dtype) -> SimpleNamespace:
         if s.unconverged[last_slot] == 0 or n >= max_iter:
             cond[0] = 0
 
-    return SimpleNamespace(Dofs=Dofs, Slots=Slots, Fire=Fire, vec2=vec2, residual_measures=residual_measures,
-                           copy_start=copy_start, kinetic_step=kinetic_step,
-                           viscous_step=viscous_step, fire_reduce=fire_reduce, fire_control=fire_control,
+    return SimpleNamespace(Dofs=Dofs, Slots=Slots, Fields=Fields, Fire=Fire, vec2=vec2,
+                           residual_measures=residual_measures, copy_start=copy_start,
+                           step={"kinetic": (kinetic_step, kinetic_serial), "viscous": (viscous_step, viscous_serial),
+                                 "fire": (fire_reduce, fire_serial)},
+                           fire_control=fire_control,
                            fire_update=fire_update, control=control)

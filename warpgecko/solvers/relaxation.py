@@ -16,10 +16,11 @@ The iteration loop is captured in a Warp graph with a device-side loop condition
 chunk of iterations. The loop steps and evaluates only the copies still moving at the chunk's start
 (their DOFs ``ids`` and, through ``Control.run_only``, their stencils' terms), so that a held copy of
 a batch costs the loop nothing; the graph is recorded again when that set changes. The stepping
-kernels are launched tiled, ``block_dim`` threads per block
-(``REDUCE_BLOCK`` on a GPU, 1 on the CPU), and reduce their per-copy measures and sums per block
-before one atomic per block and copy (``kernels.relaxation``): per-DOF atomics onto one per-copy
-address serialized on a GPU. A chunk ends after ``chunk`` iterations or when every copy meets
+kernels are launched tiled on a GPU, ``block_dim`` = ``REDUCE_BLOCK`` threads per block, and
+reduce their per-copy measures and sums per block before one atomic per block and copy
+(``kernels.relaxation``): per-DOF atomics onto one per-copy address serialized on a GPU. On the
+CPU (``block_dim`` 1) one thread steps the DOFs in turn, summing each copy in registers. A chunk
+ends after ``chunk`` iterations or when every copy meets
 the stopping rule of ``solvers.convergence`` in the loop:
 
     max_i |g_i| / F_s (or F_s L_s) <= tol    and    max_i |g_i| s_i / (k_i L_s) <= disp_tol,
@@ -115,9 +116,9 @@ class Relaxation:
         self.fire_dt_max = float(fire_dt_max) if fire_dt_max else float(np.sqrt(self.mass_safety / 2.0))
         self.fire_dt_start = 0.5 * self.fire_dt_max
         # threads per block of the stepping kernels, whose per-copy sums and maxima are reduced in
-        # the block before one atomic per copy (kernels.relaxation): a block on a GPU, one thread on
-        # the CPU (where the reduction is the plain per-DOF accumulation in DOF order); set it
-        # before the first solve, which captures the loop
+        # the block before one atomic per copy (kernels.relaxation): a block on a GPU; 1 on the CPU,
+        # where one thread steps every DOF in turn (the serial kernels: the per-DOF accumulation in
+        # DOF order); set it before the first solve, which captures the loop
         self.block_dim = 1 if wp.get_device(scene.model.device).is_cpu else REDUCE_BLOCK
         self._graph = None
         self._setup()
@@ -133,6 +134,9 @@ class Relaxation:
         z3 = lambda n: wp.zeros(n, dtype=t.vec3, device=dev)  # noqa: E731
         self.f, self.tau, self.f_const, self.tau_const = z3(m.n_nodes), z3(m.n_frames), z3(m.n_nodes), z3(m.n_frames)
         self.f_prev, self.tau_prev = z3(m.n_nodes), z3(m.n_frames)
+        a = self._fields = K.Fields()  # the stepping kernels' arrays
+        a.x, a.v, a.f, a.f_const, a.f_prev = self.st.x, self.st.v, self.f, self.f_const, self.f_prev
+        a.q, a.w, a.tau, a.tau_const, a.tau_prev = self.st.q, self.st.w, self.tau, self.tau_const, self.tau_prev
         self.masses = FictitiousMasses(sc, self.mass_kind)
         self.dofs = convergence.dofs(sc, self.masses.stiff, self.masses.mass, self.masses.inv_mass)
         s = K.Slots()
@@ -177,19 +181,15 @@ class Relaxation:
         n = ids.shape[0]
         one = m.dtype(1.0)
         bd = self.block_dim
-        tiled = dict(dim=[-(-n // bd)], block_dim=bd, device=dev)  # the reductions go per block (module docstring)
         wp.launch(K.copy_start, dim=m.n_copies, device=dev,
                   inputs=[self.dofs, self.slots, slot, one, int(self.method == "viscous")])
-        if self.method == "kinetic":
-            wp.launch_tiled(K.kinetic_step, **tiled, inputs=[self.dofs, self.slots, ids, slot, one, st.x, st.v, self.f,
-                                                             self.f_const, st.q, st.w, self.tau, self.tau_const])
-        elif self.method == "viscous":
-            wp.launch_tiled(K.viscous_step, **tiled,
-                            inputs=[self.dofs, self.slots, ids, slot, one, st.x, st.v, self.f, self.f_const,
-                                    self.f_prev, st.q, st.w, self.tau, self.tau_const, self.tau_prev])
-        else:
-            wp.launch_tiled(K.fire_reduce, **tiled,
-                            inputs=[self.dofs, self.slots, ids, slot, st.v, self.f, st.w, self.tau])
+        tiled, serial = K.step[self.method]
+        args = [self.dofs, self.slots, ids, slot, one, self._fields]
+        if bd == 1:  # one thread steps the DOFs in turn (module docstring)
+            wp.launch(serial, dim=1, device=dev, inputs=args)
+        else:  # the reductions go per block
+            wp.launch_tiled(tiled, dim=[-(-n // bd)], block_dim=bd, device=dev, inputs=args)
+        if self.method == "fire":
             wp.launch(K.fire_control, dim=m.n_copies, device=dev, inputs=[self.slots, self.fire, slot])
             wp.launch(K.fire_update, dim=n, device=dev, inputs=[self.dofs, self.slots, ids, slot, self.fire, st.x, st.v,
                                                                  self.f, self.f_const, st.q, st.w, self.tau,
