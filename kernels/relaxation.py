@@ -420,6 +420,13 @@ def relaxation(dtype) -> SimpleNamespace:
         return mine, r, e, vec4(dtype(0.0), num, den, dtype(0.0))
 
     @wp.func
+    def fire_terms(d: Dofs, tid: int, g: vec3, u: vec3):
+        """FIRE's measures and sums (0, P = g.u, |g|^2/m, m|u|^2) of DOF group ``tid`` under the
+        generalized force g at the velocity u."""
+        r, e = dof_measures(d, tid, g)
+        return r, e, vec4(dtype(0.0), wp.dot(g, u), wp.dot(g, d.inv_mass[tid] * g), wp.dot(u, d.mass[tid] * u))
+
+    @wp.func
     def fire_dof(d: Dofs, s: Slots, slot: int, dt: dtype, a: Fields, tid: int):
         """FIRE's measures of DOF ``tid`` (it moves in ``fire_update``): (its copy, -1 where it
         contributes nothing; its measures; (0, P = F.v, |F|^2/m, m|v|^2) in mass-weighted norms)."""
@@ -430,18 +437,12 @@ def relaxation(dtype) -> SimpleNamespace:
         if tid < d.n_nodes:
             if d.node_free[tid] != 0 and s.status[d.node_copy[tid]] == 0:
                 mine = d.node_copy[tid]
-                g = a.f[tid]
-                r, e = dof_measures(d, tid, g)
-                sums = vec4(dtype(0.0), wp.dot(g, a.v[tid]), wp.dot(g, d.inv_mass[tid] * g),
-                            wp.dot(a.v[tid], d.mass[tid] * a.v[tid]))
+                r, e, sums = fire_terms(d, tid, a.f[tid], a.v[tid])
         elif tid < d.n_nodes + d.frame_copy.shape[0]:
             k = tid - d.n_nodes
             if d.frame_free[k] != 0 and s.status[d.frame_copy[k]] == 0:
                 mine = d.frame_copy[k]
-                g = a.tau[k]
-                r, e = dof_measures(d, tid, g)
-                sums = vec4(dtype(0.0), wp.dot(g, a.w[k]), wp.dot(g, d.inv_mass[tid] * g),
-                            wp.dot(a.w[k], d.mass[tid] * a.w[k]))
+                r, e, sums = fire_terms(d, tid, a.tau[k], a.w[k])
         return mine, r, e, sums
 
     @wp.func

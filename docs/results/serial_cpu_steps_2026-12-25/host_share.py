@@ -7,7 +7,6 @@ import os
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "scenarios"))
 import warpgecko.solvers.relaxation as R
 from warpgecko.state import State
-import warpgecko.solvers.masses as M
 acc = collections.Counter()
 def timed(cls, name, key):
     f = getattr(cls, name)

@@ -6,7 +6,6 @@ log = open(sys.argv[1], "w")
 import warpgecko.gecko.spatula_pulloff as sp
 orig = sp.solve_requests
 def logged(spatula, solver, req, work, ctl, cfg, batch=None, spent=None):
-    import numpy as np
     before = None if spent is None else spent.copy()
     t = time.perf_counter()
     out = orig(spatula, solver, req, work, ctl, cfg, batch, spent)

@@ -1,12 +1,12 @@
 """Session script, kept with its results: in one process, alternating, the captured relaxation loop on
-the paper's spatula (clamp at -60 nm, never converging; cpu_iteration.py's setup) with the viscous
+the paper's spatula (clamp at -60 nm, never converging; ../block_masses_refresh_2026-12-25/cpu_iteration.py's setup) with the viscous
 step launched tiled with block_dim 1 (the per-DOF slot updates, as before de64b0d) and serial (one
 thread, the running copy's sums in registers: de64b0d's CPU path).
     python docs/results/serial_cpu_steps_2026-12-25/step_ab.py"""
 import sys, types
 sys.argv = ['x', '-60']
 import os
-src = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), 'cpu_iteration.py')).read().split('full = list(r._dynamic)')[0]
+src = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'block_masses_refresh_2026-12-25', 'cpu_iteration.py')).read().split('full = list(r._dynamic)')[0]
 exec(src)
 import warp as wp
 orig = r._iteration
