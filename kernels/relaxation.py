@@ -492,14 +492,19 @@ def relaxation(dtype) -> SimpleNamespace:
                         if cur >= 0:
                             store_slots(s, slot, cur, m, t)
                         cur = mine
-                        m = vec2(s.res[slot, cur], s.disp[slot, cur])
-                        t = vec4(s.ke[slot, cur], s.aux0[slot, cur], s.aux1[slot, cur], s.aux2[slot, cur])
+                        m, t = slot_values(s, slot, cur)
                     m, t = merged(m, t, r, e, sums)
             if cur >= 0:
                 store_slots(s, slot, cur, m, t)
 
         opts = dict(enable_backward=False, module=module_name(__name__, dtype))
         return wp.kernel(tiled, name=name, **opts), wp.kernel(serial, name=name + "_serial", **opts)
+
+    @wp.func
+    def slot_values(s: Slots, slot: int, b: int):
+        """Copy b's (maxima, sums) in its slot (``stepping``'s serial kernel)."""
+        return (vec2(s.res[slot, b], s.disp[slot, b]),
+                vec4(s.ke[slot, b], s.aux0[slot, b], s.aux1[slot, b], s.aux2[slot, b]))
 
     @wp.func
     def store_slots(s: Slots, slot: int, b: int, m: vec2, t: vec4):
@@ -572,44 +577,41 @@ def relaxation(dtype) -> SimpleNamespace:
         return not (s.res[slot, b] <= t[0] and s.disp[slot, b] <= t[1])
 
     @kernel
-    def fire_update(d: Dofs, s: Slots, ids: wp.array(dtype=wp.int32), slot: int, fs: Fire, x: wp.array(dtype=vec3),
-                    v: wp.array(dtype=vec3),
-                    f: wp.array(dtype=vec3), f_const: wp.array(dtype=vec3), q: wp.array(dtype=quat),
-                    w: wp.array(dtype=vec3), tau: wp.array(dtype=vec3), tau_const: wp.array(dtype=vec3)):
+    def fire_update(d: Dofs, s: Slots, ids: wp.array(dtype=wp.int32), slot: int, fs: Fire, fl: Fields):
         """v += dt F/m; v = (1 - alpha) v + alpha |v| F/|F|; x += dt v (uphill: back up dt_old v/2, v = 0).
         A copy that stopped, or whose iterate measured in this slot met the tolerances, stays."""
         tid = ids[wp.tid()]
         if tid < d.n_nodes:
-            g = f[tid]
-            f[tid] = f_const[tid]
+            g = fl.f[tid]
+            fl.f[tid] = fl.f_const[tid]
             if d.node_free[tid] != 0 and fire_moves(s, slot, d.node_copy[tid]):
                 b = d.node_copy[tid]
                 dt = fs.dt[b]
-                vi = v[tid]
+                vi = fl.v[tid]
                 if fs.uphill[b] != 0:
-                    x[tid] = x[tid] - vi * (dtype(0.5) * fs.dt_old[b])
+                    fl.x[tid] = fl.x[tid] - vi * (dtype(0.5) * fs.dt_old[b])
                     vi = vec3()
                 a = fs.alpha[b]
                 mg = d.inv_mass[tid] * g
                 vi = (vi + mg * dt) * (dtype(1.0) - a) + mg * fs.mix[b]
-                x[tid] = x[tid] + vi * dt
-                v[tid] = vi
+                fl.x[tid] = fl.x[tid] + vi * dt
+                fl.v[tid] = vi
         else:
             k = tid - d.n_nodes
-            g = tau[k]
-            tau[k] = tau_const[k]
+            g = fl.tau[k]
+            fl.tau[k] = fl.tau_const[k]
             if d.frame_free[k] != 0 and fire_moves(s, slot, d.frame_copy[k]):
                 b = d.frame_copy[k]
                 dt = fs.dt[b]
-                wk = w[k]
+                wk = fl.w[k]
                 if fs.uphill[b] != 0:
-                    q[k] = spin(q[k], wk, -dtype(0.5) * fs.dt_old[b])
+                    fl.q[k] = spin(fl.q[k], wk, -dtype(0.5) * fs.dt_old[b])
                     wk = vec3()
                 a = fs.alpha[b]
                 mg = d.inv_mass[tid] * g
                 wk = (wk + mg * dt) * (dtype(1.0) - a) + mg * fs.mix[b]
-                q[k] = spin(q[k], wk, dt)
-                w[k] = wk
+                fl.q[k] = spin(fl.q[k], wk, dt)
+                fl.w[k] = wk
 
     @kernel
     def control(s: Slots, last_slot: int, n_body: int, max_iter: int,

@@ -191,9 +191,8 @@ class Relaxation:
             wp.launch_tiled(tiled, dim=[-(-n // bd)], block_dim=bd, device=dev, inputs=args)
         if self.method == "fire":
             wp.launch(K.fire_control, dim=m.n_copies, device=dev, inputs=[self.slots, self.fire, slot])
-            wp.launch(K.fire_update, dim=n, device=dev, inputs=[self.dofs, self.slots, ids, slot, self.fire, st.x, st.v,
-                                                                 self.f, self.f_const, st.q, st.w, self.tau,
-                                                                 self.tau_const])
+            wp.launch(K.fire_update, dim=n, device=dev, inputs=[self.dofs, self.slots, ids, slot, self.fire,
+                                                                 self._fields])
 
     def _body(self):
         for slot in range(_BODY):
